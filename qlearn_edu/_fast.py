@@ -19,8 +19,10 @@ def row_max(x: np.ndarray) -> np.ndarray:
     """``x.max(axis=-1)`` for ``x`` of shape (..., A)."""
     if x.ndim < 2 or x.shape[-1] > _COLUMN_LOOP_MAX or x.shape[-1] == 0:
         return x.max(axis=-1)
-    m = x[..., 0].copy()
-    for k in range(1, x.shape[-1]):
+    if x.shape[-1] == 1:
+        return x[..., 0].copy()
+    m = np.maximum(x[..., 0], x[..., 1])
+    for k in range(2, x.shape[-1]):
         np.maximum(m, x[..., k], out=m)
     return m
 

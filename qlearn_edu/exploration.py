@@ -39,6 +39,7 @@ __all__ = [
     "greedy_action",
     "ou_exact_step",
     "ou_step",
+    "pick_greedy",
     "switch_probability",
 ]
 
@@ -75,40 +76,78 @@ def epsilon_greedy_probs(q_values: Any, epsilon: Any) -> np.ndarray:
 
 
 def greedy_action(q_values: Any, rng: np.random.Generator | int | None) -> Any:
-    """``argmax_a Q(s, a)`` with ties broken uniformly at random (not by lowest index)."""
+    """``argmax_a Q(s, a)`` with ties broken uniformly at random (not by lowest index).
+
+    One uniform ``u`` per state: the greedy set ``G = {a : Q(s, a) = max_b Q(s, b)}`` in index
+    order, and action number ``floor(u |G|)`` of it (each greedy action has probability 1/|G|).
+    """
     rng = as_generator(rng, "rng")
     q = np.asarray(q_values, dtype=float)
     a = _greedy(q, rng)
     return int(a) if q.ndim == 1 else a
 
 
+def pick_greedy(q: np.ndarray, u: Any) -> np.ndarray:
+    """Action number ``floor(u |G|)`` of the greedy set ``G`` (in index order) of each row of
+    ``q`` (..., A), for uniforms ``u`` in [0, 1) of the batch shape: a uniform greedy action.
+
+    The actions of ``G`` before the chosen one are those whose running count of greedy actions
+    is at most ``k = floor(u |G|)``, so the chosen index is the number of such actions. (A row
+    containing NaN has an empty ``G``; callers check for NaN first.)
+    """
+    greedy = q == row_max(q)[..., None]
+    k = (u * greedy.sum(axis=-1)).astype(np.int64)
+    return (np.cumsum(greedy, axis=-1) <= k[..., None]).sum(axis=-1)
+
+
 def _greedy(q: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """:func:`greedy_action`'s kernel: uniform random keys, the largest key among the maxima."""
-    m = row_max(q)
-    if np.isnan(m).any():  # a NaN anywhere in a row makes its max NaN
+    """:func:`greedy_action`'s kernel: one uniform per state, then :func:`pick_greedy`."""
+    _check_no_nan(q)
+    return pick_greedy(q, rng.random(q.shape[:-1]))
+
+
+def _check_no_nan(q: np.ndarray) -> None:
+    if np.isnan(q).any():
         raise ValueError(f"q_values contains NaN: {' '.join(repr(q).split())[:80]}")
-    keys = rng.random(q.shape)
-    return np.where(q == m[..., None], keys, -1.0).argmax(axis=-1)
 
 
 def epsilon_greedy(q_values: Any, epsilon: Any, rng: np.random.Generator | int | None) -> Any:
     """Sample ``a ~ epsilon-greedy(Q(s, .))``: with probability ``epsilon`` a uniformly random
     action among all ``A`` (greedy included), otherwise a greedy action, ties broken uniformly.
-
-    ``q_values`` is (A,) for one state (returns an int) or (..., A) for a batch (returns an int
-    array of the batch shape); ``epsilon`` is a number or an array of the batch shape.
     Sutton & Barto (2018) section 2.2.
+
+    Two uniforms per state, ``u_explore, u_pick = rng.random(2)``: explore when
+    ``u_explore < epsilon`` and take action ``floor(u_pick A)``; otherwise take greedy action
+    number ``floor(u_pick |G|)`` (:func:`pick_greedy`). For one state (``q_values`` of shape (A,),
+    returns an int) this is::
+
+        if u_explore < epsilon:
+            return int(u_pick * A)
+        G = np.flatnonzero(q == q.max())
+        return int(G[int(u_pick * len(G))])
+
+    For a batch (``q_values`` (..., A), returns an int array of the batch shape) the draws are
+    ``rng.random((2, *batch))``: every state's explore test, then every state's pick.
+    ``epsilon`` is a number or an array of the batch shape.
     """
     rng = as_generator(rng, "rng")
     q = np.asarray(q_values, dtype=float)
     if q.ndim == 0 or q.shape[-1] == 0:
         raise ValueError(f"q_values must have a last axis of actions, got shape {q.shape}")
-    eps = _check_epsilon(epsilon, q.shape[:-1])
-    greedy = greedy_action(q, rng)
-    explore = rng.random(q.shape[:-1]) < eps
-    random_action = rng.integers(q.shape[-1], size=q.shape[:-1])
-    a = np.where(explore, random_action, greedy)
-    return int(a) if q.ndim == 1 else a
+    return _epsilon_greedy(q, _check_epsilon(epsilon, q.shape[:-1]), rng)
+
+
+def _epsilon_greedy(q: np.ndarray, eps: Any, rng: np.random.Generator) -> Any:
+    """:func:`epsilon_greedy` on checked arguments."""
+    _check_no_nan(q)
+    A = q.shape[-1]
+    u_explore, u_pick = rng.random((2, *q.shape[:-1]))
+    if q.ndim == 1:
+        if u_explore < eps:
+            return int(u_pick * A)
+        G = np.flatnonzero(q == q.max())
+        return int(G[int(u_pick * len(G))])
+    return np.where(u_explore < eps, (u_pick * A).astype(np.int64), pick_greedy(q, u_pick))
 
 
 def ou_step(x: Any, theta: float, sigma: float, dt: float, rng: np.random.Generator | int | None) -> Any:
@@ -389,9 +428,7 @@ class EpsilonGreedy:
         q = np.asarray(values, dtype=float)
         if q.shape != (self.size, q.shape[-1]):
             raise ValueError(f"values must have shape ({self.size}, n_actions), got {q.shape}")
-        greedy = _greedy(q, rng)
-        explore = rng.random(self.size) < self.epsilon
-        return np.where(explore, rng.integers(q.shape[-1], size=self.size), greedy)
+        return _epsilon_greedy(q, self.epsilon, rng)
 
 
 class OUGreedy:

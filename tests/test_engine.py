@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from qlearn_edu import FiniteMDP, GridWorld, value_iteration
+from qlearn_edu.exploration import pick_greedy
 from qlearn_edu.learning import (
     expected_sarsa,
     naive_q_lambda,
@@ -25,6 +26,7 @@ from qlearn_edu.learning import (
     sarsa_lambda,
     watkins_q_lambda,
 )
+from qlearn_edu.learning.engine.learners import GreedyPicker
 
 ONE_STEP = {"q_learning": q_learning, "sarsa": sarsa, "expected_sarsa": expected_sarsa}
 LAMBDA = {"watkins": watkins_q_lambda, "peng": peng_q_lambda, "naive": naive_q_lambda, "sarsa": sarsa_lambda}
@@ -131,3 +133,22 @@ def test_engine_arguments_are_checked():
         run_batch(mdp, runs=2, episodes=1, scalar_below=-1)
     with pytest.raises(ValueError, match=r"epsilon must have shape \(3\), got \(2,\)"):
         run_batch(mdp, runs=3, episodes=1, epsilon=[0.1, 0.2])
+
+
+@pytest.mark.parametrize("A", [1, 2, 3, 4, 5, 8, 11])
+def test_the_engines_greedy_picker_is_pick_greedy(A):
+    """Every tie pattern (or many, for 11 actions) and uniforms at the edges of each interval."""
+    rng = np.random.default_rng(A)
+    if A <= 8:
+        codes = np.arange(1, 1 << A)
+        q = np.where((codes[:, None] >> np.arange(A)) & 1 == 1, 2.0, 1.0)
+    else:
+        q = rng.integers(0, 2, size=(3000, A)).astype(float)
+    q = np.repeat(q, 6, axis=0)
+    edges = np.array(
+        [0.0, np.nextafter(0.5, 0.0), 0.5, np.nextafter(2 / 3, 0.0), 0.2, np.nextafter(1.0, 0.0)]
+    )
+    u = np.resize(edges, q.shape[0])
+    np.testing.assert_array_equal(GreedyPicker(A)(q, u), pick_greedy(q, u))
+    nan_row = np.full((1, A), np.nan)
+    assert GreedyPicker(A)(nan_row, np.array([0.7]))[0] == 0  # no greedy action: action 0

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from qlearn_edu.exploration import epsilon_greedy, epsilon_greedy_probs, greedy_action
+from qlearn_edu.exploration import epsilon_greedy, epsilon_greedy_probs, greedy_action, pick_greedy
 
 # chi-square critical values at false-alarm rate 1e-3
 CHI2_CRIT_1E3 = {1: 10.83, 2: 13.82, 3: 16.27}
@@ -83,3 +83,49 @@ def test_bad_shapes():
 def test_nan_values_rejected():
     with pytest.raises(ValueError, match="q_values contains NaN"):
         epsilon_greedy(np.array([np.nan, np.nan]), 0.0, 0)
+
+
+def _documented_pick(q: np.ndarray, eps: float, u_explore: float, u_pick: float) -> int:
+    """The docstring's rule for one state, written out."""
+    if u_explore < eps:
+        return int(u_pick * q.size)
+    G = np.flatnonzero(q == q.max())
+    return int(G[int(u_pick * len(G))])
+
+
+def test_draws_are_two_uniforms_per_state_as_documented():
+    """One state: ``rng.random(2)``; a batch: ``rng.random((2, *batch))``, every state's rule."""
+    rng = np.random.default_rng(11)
+    Q = rng.integers(0, 3, size=(500, 4)).astype(float)  # many ties
+    a = epsilon_greedy(Q, 0.3, np.random.default_rng(5))
+    u_explore, u_pick = np.random.default_rng(5).random((2, 500))
+    want = [_documented_pick(Q[i], 0.3, u_explore[i], u_pick[i]) for i in range(500)]
+    np.testing.assert_array_equal(a, want)
+    one, stream = np.random.default_rng(6), np.random.default_rng(6)
+    for i in range(200):
+        u = stream.random(2)
+        assert epsilon_greedy(Q[i], 0.3, one) == _documented_pick(Q[i], 0.3, u[0], u[1])
+    assert one.random() == stream.random()  # nothing else was drawn
+
+
+def test_greedy_action_draws_one_uniform_per_state():
+    Q = np.array([[1.0, 1.0, 0.0, 1.0], [0.0, 2.0, 2.0, 2.0], [5.0, 0.0, 0.0, 0.0]])
+    u = np.array([0.0, 0.5, 0.999])
+    np.testing.assert_array_equal(pick_greedy(Q, u), [0, 2, 0])
+    picks = greedy_action(Q, np.random.default_rng(2))
+    want = pick_greedy(Q, np.random.default_rng(2).random(3))
+    np.testing.assert_array_equal(picks, want)
+
+
+def test_pick_greedy_is_the_kth_greedy_action_at_the_extremes_of_u():
+    """Every tie pattern of 1..6 actions, u at 0, just below each k/|G| and at the largest double < 1."""
+    top = np.nextafter(1.0, 0.0)
+    for A in range(1, 7):
+        codes = np.arange(1, 1 << A)
+        member = (codes[:, None] >> np.arange(A)) & 1 == 1
+        q = np.where(member, 1.0, 0.0)
+        for u in (0.0, 0.25, 0.5, np.nextafter(0.5, 0.0), np.nextafter(1 / 3, 0.0), top):
+            got = pick_greedy(q, np.full(codes.size, u))
+            for row, g in zip(member, got, strict=True):
+                G = np.flatnonzero(row)
+                assert g == G[int(u * G.size)]

@@ -17,8 +17,7 @@ Q tables are (runs, S, A); lane ``i`` learns run ``run[i]``, so its row of state
 ``run[i] * S + s`` in the (runs * S, A) view. Reductions over the actions are written as
 column loops, which NumPy runs much faster than reductions over a short last axis.
 Exploration draws exactly what :func:`~qlearn_edu.exploration.epsilon_greedy` draws for a
-batch, in its order: ``A`` tie-breaking keys per lane, an explore test per lane, a random action
-per lane.
+batch, in its order: an explore test per lane, then a pick per lane (two uniforms per lane).
 """
 
 from __future__ import annotations
@@ -28,26 +27,53 @@ from typing import Any
 import numpy as np
 
 from ..._fast import row_max
-from ...exploration import epsilon_greedy_probs
+from ...exploration import epsilon_greedy_probs, pick_greedy
 from .settings import StepSizes
 
 
-def greedy_or_random(
-    q: np.ndarray, eps: Any, keys: np.ndarray, u: np.ndarray, random_action: np.ndarray
-) -> np.ndarray:
-    """Epsilon-greedy actions of the rows of ``q`` (m, A), from the draws of
-    :func:`~qlearn_edu.exploration.epsilon_greedy`: tie-breaking ``keys`` (m, A), the explore
-    test's uniforms ``u`` (m,) and the random actions (m,).
+class GreedyPicker:
+    """:func:`~qlearn_edu.exploration.pick_greedy` for many rows at once, cheaply.
 
-    The greedy action is the greedy one with the largest key: keys of non-greedy actions are
-    replaced by -1 and one ``argmax`` picks (ties of keys, of probability 0, keep the lower
-    index, as :func:`~qlearn_edu.exploration.greedy_action`). A row with NaN has no greedy
-    action and gives action 0, as there.
+    For ``A <= 8`` actions the greedy set of a row is a byte ``code = sum_a [a in G] 2**a`` (a
+    matrix product of the greedy mask with the powers of two); two small tables give ``|G|`` and
+    the ``k``-th greedy action of every code, so the pick costs a few whole-array operations.
+    The arithmetic on ``u`` is :func:`~qlearn_edu.exploration.pick_greedy`'s
+    (``floor(u * |G|)`` in floats), so the picks are the same. A row with NaN (empty ``G``)
+    gets action 0. Wider rows use ``pick_greedy`` itself.
     """
-    greedy = q == row_max(q)[:, None]
-    pick = np.where(greedy, keys, -1.0).argmax(axis=1)
-    np.putmask(pick, u < eps, random_action)  # positional, as copyto(where=), but cheaper
-    return pick
+
+    def __init__(self, A: int) -> None:
+        self.A = A
+        self.small = A <= 8
+        if self.small:
+            codes = np.arange(1 << A)
+            member = (codes[:, None] >> np.arange(A)) & 1 == 1  # (2**A, A): is action a in G?
+            self.powers = (1 << np.arange(A)).astype(np.uint8)
+            self.count = member.sum(axis=1).astype(float)  # |G| per code
+            kth = np.zeros((1 << A, A), dtype=np.int64)  # k-th greedy action per code (0 if none)
+            for code in range(1 << A):
+                G = np.flatnonzero(member[code])
+                kth[code, : G.size] = G
+            self.kth = kth.reshape(-1)
+            self.times_A = codes * A  # a code's first entry in kth
+
+    def __call__(self, q: np.ndarray, u: np.ndarray) -> np.ndarray:
+        if not self.small:
+            pick = pick_greedy(q, u)
+            np.putmask(pick, pick >= self.A, 0)  # NaN rows
+            return pick
+        return self.from_codes(self.codes(q, row_max(q)), u)
+
+    def codes(self, q: np.ndarray, q_max: np.ndarray) -> np.ndarray:
+        """The greedy-set byte of each row of ``q`` (m, A) whose maxima are ``q_max``."""
+        return (q == q_max[:, None]).view(np.uint8) @ self.powers
+
+    def from_codes(self, code: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """Greedy action number ``floor(u |G|)`` of each greedy-set byte ``code``."""
+        k = u * self.count.take(code)
+        index = self.times_A.take(code)
+        index += k.astype(np.intp)
+        return self.kth.take(index)
 
 
 class Tables:
@@ -74,19 +100,44 @@ class Tables:
         self._logged = 0
         if steps.scalar is not None or steps.per_run is not None:
             self._log = np.empty(max(1 << 16, self.runs), dtype=np.int64)  # small: stays in cache
-        self._uniforms = np.empty(0)
+        # The exploration uniforms, drawn in blocks by the simulator (lockstep.Uniforms), or None.
+        self.uniforms: Any = None
+        self.pick = GreedyPicker(self.A)
+        self.terminal_rows_zero = False  # see know_world
 
     def act(self, base: np.ndarray, s: np.ndarray, eps: Any) -> np.ndarray:
         """Epsilon-greedy actions of lanes whose row offsets are ``base`` (run * S) in states ``s``."""
-        # epsilon_greedy's draws in its order: the keys (m, A) and the explore test (m) are
-        # consecutive uniforms of the stream, so one call draws both; then the random actions.
-        m, A = s.size, self.A
-        if self._uniforms.size < m * (A + 1):
-            self._uniforms = np.empty(m * (A + 1))
-        uniforms = self.rng.random(out=self._uniforms[: m * (A + 1)])
-        random_action = self.rng.integers(A, size=m)
-        keys, u = uniforms[: m * A].reshape(m, A), uniforms[m * A :]
-        return greedy_or_random(self.rows.take(base + s, axis=0), eps, keys, u, random_action)
+        # epsilon_greedy's draws in its order: every lane's explore test, then every lane's pick.
+        m = s.size
+        if self.uniforms is not None:
+            u = self.uniforms.take(2 * m)
+        else:
+            u = self.rng.random(2 * m)
+        u_explore, u_pick = u[:m], u[m:]
+        q = self.rows.take(base + s, axis=0)
+        pick = self.pick
+        if pick.small:  # GreedyPicker's byte tables, inlined: this is the hottest call
+            k = u_pick * pick.count.take(code := pick.codes(q, row_max(q)))
+            index = pick.times_A.take(code)
+            index += k.astype(np.intp)
+            a = pick.kth.take(index)
+        else:
+            a = pick(q, u_pick)
+        explore = np.flatnonzero(u_explore < eps)  # a few lanes: work on them only
+        a.put(explore, (u_pick.take(explore) * self.A).astype(np.intp))
+        return a
+
+    def know_world(self, terminal: np.ndarray, start: np.ndarray) -> None:
+        """Note whether the max over a terminal state's row is always +0.0.
+
+        True when no episode starts in a terminal state (so no update ever writes a terminal row)
+        and every terminal row of Q starts at +0.0: then ``gamma max_a' Q(s', a')`` is already
+        the 0 of a terminal ``s'`` and setting it to 0 can be skipped.
+        """
+        rows = self.Q[:, terminal]
+        self.terminal_rows_zero = (
+            not np.any(start[terminal] > 0) and not np.any(rows) and not np.any(np.signbit(rows))
+        )
 
     def count_visit(self, run: np.ndarray, pair: np.ndarray, s: np.ndarray, a: np.ndarray) -> Any:
         """``visits(s, a) += 1`` for each lane; returns each lane's ``alpha_n``."""
@@ -122,7 +173,8 @@ class QLearning(Tables):
 
     def learn(self, run, base, s, a, pair, r, s_next, terminal, eps) -> None:
         future = row_max(self.rows.take(base + s_next, axis=0))
-        np.copyto(future, 0.0, where=terminal)
+        if not self.terminal_rows_zero:
+            np.copyto(future, 0.0, where=terminal)
         alpha = self.count_visit(run, pair, s, a)
         q_sa = self.flat.take(pair)
         # delta = r + gamma * future - q_sa, then q_sa + alpha * delta, in place (same roundings)

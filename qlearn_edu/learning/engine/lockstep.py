@@ -114,11 +114,13 @@ def simulate(
 ) -> None:
     """Run every run of ``learner`` for ``episodes`` episodes, filling ``records``."""
     runs, S = learner.runs, learner.S
+    learner.know_world(world.terminal, world.mdp.start)
     gamma = learner.gamma
     n_lanes = runs if lanes is None else min(lanes, runs)
     scalar_ok = method in ONE_STEP_METHODS and episode_callback is None
     bar = tqdm(total=runs * episodes, desc=desc, unit="ep", disable=not progress)
     world_u = Uniforms(env_rng, max(4096, 8 * n_lanes))
+    learner.uniforms = Uniforms(rng, max(4096, 16 * n_lanes))
     # Returns, discounted returns and lengths of closed episodes, one column per cell (copied into
     # records at the end): one gather and one scatter per step for all three.
     sums = np.zeros((3, runs * episodes))
@@ -149,7 +151,9 @@ def simulate(
             learner.flush_visits()
             _copy_sums(sums, records)
             sums = None
-            world_u.rewind()  # the scalar path draws from env_rng itself, as if on demand
+            world_u.rewind()  # the scalar path draws from env_rng and rng itself, as if on demand
+            learner.uniforms.rewind()
+            learner.uniforms = None
             episode = cell - run * episodes
             for i in range(run.size):
                 finish_run(
@@ -165,7 +169,7 @@ def simulate(
         pair += base_A  # the local pair s * A + a becomes the flat index into Q
         t += 1
         a_next = learner.learn(run, base, s, a, pair, r, s_next, terminal, eps)
-        if r.any():  # adding zero rewards changes no sum (they start at +0.0), so skip them
+        if np.count_nonzero(r):  # adding zero rewards changes no sum (they start at +0.0), so skip them
             G += r
             np.multiply(discount, r, out=step_r[: run.size])
             Gd += step_r[: run.size]
@@ -204,7 +208,7 @@ def simulate(
         if progress:
             bar.update(d.size)
         f = d  # lanes that start a new episode and need a first action
-        if run_done.take(cd).any():
+        if np.count_nonzero(run_done.take(cd)):
             fresh = done
             keep_lanes = (
                 cell - run * episodes < episodes
@@ -235,6 +239,9 @@ def simulate(
             a[f] = learner.act(base[f], s[f], eps if np.ndim(eps) == 0 else eps[f])
         else:
             a = learner.act(base, s, eps)
+    if learner.uniforms is not None:
+        learner.uniforms.rewind()  # leave rng where drawing on demand would have
+        learner.uniforms = None
     learner.flush_visits()
     if sums is not None:
         _copy_sums(sums, records)

@@ -4,7 +4,7 @@ A NumPy call costs about a microsecond whatever its size, so a lockstep step ove
 lanes pays dozens of them for a handful of transitions. Here Q is a list of lists and the
 uniforms are drawn in blocks (``Generator.random`` produces the same numbers one by one or in a
 block: the world's draws), so one step costs about a microsecond of Python plus the explorer's
-two generator calls. The arithmetic is the one-run rules' own, in the same order: the results
+generator call. The arithmetic is the one-run rules' own, in the same order: the results
 are the loop's, bit for bit. Drawing in blocks leaves the world's generator further advanced
 than the loop would (the unused numbers of the last block).
 """
@@ -56,21 +56,20 @@ def finish_run(
     limit = max_steps if max_steps is not None else -1
     eps = float(epsilons.of(run, episode))
     wb, wi = env_rng.random(BLOCK).tolist(), 0
-    draw_uniforms, draw_action = rng.random, rng.integers
+    draw_uniforms = rng.random
 
     def choose(q: list[float]) -> int:
-        # epsilon_greedy's draws: A keys and the explore test (one call), then the random action.
-        u = draw_uniforms(A + 1)
-        random_action = int(draw_action(A))
-        if u[A] < eps:
-            return random_action
+        # epsilon_greedy's draws: the explore test, then the pick.
+        u_explore, u_pick = draw_uniforms(2).tolist()
+        if u_explore < eps:
+            return int(u_pick * A)
         m = max(q)
-        if q.count(m) == 1:
+        if q.count(m) == 1:  # (u_pick * 1 < 1 picks the only greedy action)
             return q.index(m)
-        ties = [b for b in range(A) if q[b] == m]
-        if not ties:
+        G = [b for b in range(A) if q[b] == m]
+        if not G:
             return 0  # NaN in Q: reported at the end
-        return max(ties, key=u.__getitem__)  # the tie with the largest key (first among equal keys)
+        return G[int(u_pick * len(G))]
 
     while True:
         if wi == BLOCK:
