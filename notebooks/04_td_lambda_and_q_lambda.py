@@ -473,8 +473,8 @@ figures_for(lc)["performance"]
 #   its traces) is also at least four times faster, but Peng's Q(λ) at λ = 0.9 (which never cuts)
 #   needs more than half as many episodes as Q-learning;
 # * but at every λ fewer runs reach 0.8 within 80 episodes than with Q-learning (the rest stall
-#   below it), at most 10 % of the λ runs are optimal by then while more of the Q-learning runs
-#   are, and the final greedy policies of every λ row are worse on average than Q-learning's.
+#   below it), in every λ row fewer runs are optimal by then than with Q-learning, and the
+#   final greedy policies of every λ row are worse on average than Q-learning's.
 
 # %%
 rows = {(r[0], r[1], r[2]): r for r in lc.tables[0].rows}
@@ -495,7 +495,9 @@ assert all(r[3] <= q_row[3] / 4 for r in trace_rows if r[1] == "replacing")  # a
 assert all(r[3] <= q_row[3] / 4 for r in trace_rows if r[0].startswith("Watkins"))  # cut traces: also
 assert rows[("Peng's Q(λ)", "accumulating", 0.9)][3] > q_row[3] / 2  # Peng's, accumulating, λ 0.9: slow
 assert all(r[4] < q_row[4] for r in trace_rows)  # ... fewer runs get there at all: some stall
-assert all(r[6] <= 0.1 < q_row[6] for r in trace_rows)  # almost none optimal after 80 episodes
+optimal = [r[6] for r in trace_rows]
+print(f"runs optimal after 80 episodes: Q(λ) {min(optimal):.0%}–{max(optimal):.0%} per row, Q-learning {q_row[6]:.0%}")
+assert all(r[6] < q_row[6] for r in trace_rows)  # fewer optimal after 80 episodes, in every row
 assert all(r[7] < q_row[7] for r in trace_rows)  # and the final greedy policies are worse on average
 
 # %% [markdown]

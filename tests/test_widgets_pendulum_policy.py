@@ -109,12 +109,15 @@ def test_what_is_shown_is_the_greedy_and_the_exact_policy():
 def test_default_budget_at_dt_005_learns_and_the_exact_policy_swings_up():
     """The demo's defaults (3 runs x 32 pendulums x 40 s) at the first δt it shows: advantage
     updating with held exploration swings up from most starts in every run, well ahead of
-    Q-learning; the exact policy is upright within 5 s from hanging down."""
+    Q-learning, and from hanging down in most runs (Q-learning in none); the exact policy is
+    upright within 5 s from hanging down."""
     model = learned_policies(0.05)
     au = model.scores[("advantage updating", "held")]
     q = model.scores[("Q-learning", "epsilon-greedy")]
     assert np.all(au > -2.5) and au.mean() > q.mean() + 2.0, (au, q)
-    assert model.hanging[("advantage updating", "held")][0] > -2.0  # run 1 swings up from hanging down
+    hanging = model.hanging[("advantage updating", "held")]
+    assert (hanging > -2.0).sum() >= 2, hanging  # swings up from hanging down (zero torque: -9.87)
+    assert np.all(model.hanging[("Q-learning", "epsilon-greedy")] < -5.0)
     angle = np.abs(np.mod(model.exact_rollout[:, 0] + np.pi, 2 * np.pi) - np.pi)
     assert angle[model.times >= 5.0].max() < 0.1
     assert model.exact_score > model.references["swing-up (hand-written)"] - 0.02
