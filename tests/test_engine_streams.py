@@ -35,3 +35,19 @@ def test_rewind_is_needed():
     Uniforms(blocks, 64).take(3)
     on_demand.random(3)
     assert blocks.random() != on_demand.random()
+
+
+def test_a_batch_drawing_on_demand_equals_the_same_batch_drawing_in_blocks(monkeypatch):
+    """From DRAW_ON_DEMAND lanes on the world's uniforms are drawn per step: same results."""
+    from qlearn_edu import GridWorld
+    from qlearn_edu.learning import run_batch
+    from qlearn_edu.learning.engine import lockstep
+
+    mdp = GridWorld("BookGrid", noise=0.2).mdp
+    kw = dict(runs=lockstep.DRAW_ON_DEMAND + 8, episodes=6, alpha=0.3, epsilon=0.2, max_steps=30, seed=4)
+    on_demand = run_batch(mdp, **kw)
+    monkeypatch.setattr(lockstep, "DRAW_ON_DEMAND", 10**9)  # blocks at every size
+    blocks = run_batch(mdp, **kw)
+    np.testing.assert_array_equal(on_demand.Q, blocks.Q)
+    np.testing.assert_array_equal(on_demand.returns, blocks.returns)
+    np.testing.assert_array_equal(on_demand.lengths, blocks.lengths)

@@ -34,28 +34,46 @@ from .settings import StepSizes
 class GreedyPicker:
     """:func:`~qlearn_edu.exploration.pick_greedy` for many rows at once, cheaply.
 
-    For ``A <= 8`` actions the greedy set of a row is a byte ``code = sum_a [a in G] 2**a`` (a
-    matrix product of the greedy mask with the powers of two); two small tables give ``|G|`` and
-    the ``k``-th greedy action of every code, so the pick costs a few whole-array operations.
-    The arithmetic on ``u`` is :func:`~qlearn_edu.exploration.pick_greedy`'s
-    (``floor(u * |G|)`` in floats), so the picks are the same. A row with NaN (empty ``G``)
-    gets action 0. Wider rows use ``pick_greedy`` itself.
+    For ``A <= 8`` actions a row's greedy mask, written into a row of ``W = 4`` (or 8) bytes
+    padded with False, is read as one ``W``-byte word; multiplying the word by a constant gathers
+    the ``W`` low bits into its top byte (the classic bit-gathering multiply), a small integer
+    ``code`` naming the greedy set. Two small tables built with the same arithmetic give ``|G|``
+    and the ``k``-th greedy action of every code, so a pick costs a few whole-array operations.
+    The arithmetic on ``u`` is :func:`~qlearn_edu.exploration.pick_greedy`'s (``floor(u * |G|)``
+    in floats), so the picks are the same. A row with NaN (empty ``G``) gets action 0. Wider
+    rows use ``pick_greedy`` itself.
     """
 
     def __init__(self, A: int) -> None:
         self.A = A
         self.small = A <= 8
-        if self.small:
-            codes = np.arange(1 << A)
-            member = (codes[:, None] >> np.arange(A)) & 1 == 1  # (2**A, A): is action a in G?
-            self.powers = (1 << np.arange(A)).astype(np.uint8)
-            self.count = member.sum(axis=1).astype(float)  # |G| per code
-            kth = np.zeros((1 << A, A), dtype=np.int64)  # k-th greedy action per code (0 if none)
-            for code in range(1 << A):
-                G = np.flatnonzero(member[code])
-                kth[code, : G.size] = G
-            self.kth = kth.reshape(-1)
-            self.times_A = codes * A  # a code's first entry in kth
+        if not self.small:
+            return
+        W = 4 if A <= 4 else 8
+        self.word = np.uint32 if W == 4 else np.uint64
+        self.magic = self.word(0x01020408 if W == 4 else 0x0102040810204080)
+        self.shift = self.word(8 * (W - 1))
+        self._mask = np.zeros((0, W), dtype=bool)
+        # Every greedy set (bit pattern), its code by the same arithmetic, then the tables.
+        patterns = np.arange(1 << A)
+        member = (patterns[:, None] >> np.arange(A)) & 1 == 1  # (2**A, A): is action a in G?
+        padded = np.zeros((1 << A, W), dtype=bool)
+        padded[:, :A] = member
+        codes = self._gather(padded)
+        self.count = np.zeros(1 << W)  # |G| per code
+        kth = np.zeros((1 << W, A), dtype=np.int64)  # k-th greedy action per code (0 if none)
+        for code, row in zip(codes.tolist(), member, strict=True):
+            G = np.flatnonzero(row)
+            self.count[code] = G.size
+            kth[code, : G.size] = G
+        self.kth = kth.reshape(-1)
+        self.times_A = np.arange(1 << W) * A  # a code's first entry in kth
+
+    def _gather(self, mask: np.ndarray) -> np.ndarray:
+        """The code of each row of a padded (m, W) bool mask."""
+        code = mask.view(self.word).reshape(mask.shape[0]) * self.magic
+        code >>= self.shift
+        return code
 
     def __call__(self, q: np.ndarray, u: np.ndarray) -> np.ndarray:
         if not self.small:
@@ -65,11 +83,16 @@ class GreedyPicker:
         return self.from_codes(self.codes(q, row_max(q)), u)
 
     def codes(self, q: np.ndarray, q_max: np.ndarray) -> np.ndarray:
-        """The greedy-set byte of each row of ``q`` (m, A) whose maxima are ``q_max``."""
-        return (q == q_max[:, None]).view(np.uint8) @ self.powers
+        """The greedy-set code of each row of ``q`` (m, A) whose maxima are ``q_max``."""
+        m = q.shape[0]
+        if self._mask.shape[0] < m:
+            self._mask = np.zeros((m, self._mask.shape[1]), dtype=bool)  # padding stays False
+        mask = self._mask[:m]
+        np.equal(q, q_max[:, None], out=mask[:, : self.A])
+        return self._gather(mask)
 
     def from_codes(self, code: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """Greedy action number ``floor(u |G|)`` of each greedy-set byte ``code``."""
+        """Greedy action number ``floor(u |G|)`` of each greedy-set ``code``."""
         k = u * self.count.take(code)
         index = self.times_A.take(code)
         index += k.astype(np.intp)
@@ -100,8 +123,7 @@ class Tables:
         self._logged = 0
         if steps.scalar is not None or steps.per_run is not None:
             self._log = np.empty(max(1 << 16, self.runs), dtype=np.int64)  # small: stays in cache
-        # The exploration uniforms, drawn in blocks by the simulator (lockstep.Uniforms), or None.
-        self.uniforms: Any = None
+        self._uniforms = np.empty(0)  # reused for the draws of act
         self.pick = GreedyPicker(self.A)
         self.terminal_rows_zero = False  # see know_world
 
@@ -109,10 +131,9 @@ class Tables:
         """Epsilon-greedy actions of lanes whose row offsets are ``base`` (run * S) in states ``s``."""
         # epsilon_greedy's draws in its order: every lane's explore test, then every lane's pick.
         m = s.size
-        if self.uniforms is not None:
-            u = self.uniforms.take(2 * m)
-        else:
-            u = self.rng.random(2 * m)
+        if self._uniforms.size < 2 * m:
+            self._uniforms = np.empty(2 * m)
+        u = self.rng.random(out=self._uniforms[: 2 * m])
         u_explore, u_pick = u[:m], u[m:]
         q = self.rows.take(base + s, axis=0)
         pick = self.pick
@@ -123,7 +144,7 @@ class Tables:
             a = pick.kth.take(index)
         else:
             a = pick(q, u_pick)
-        explore = np.flatnonzero(u_explore < eps)  # a few lanes: work on them only
+        explore = (u_explore < eps).nonzero()[0]  # a few lanes: work on them only
         a.put(explore, (u_pick.take(explore) * self.A).astype(np.intp))
         return a
 

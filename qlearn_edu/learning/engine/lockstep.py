@@ -33,6 +33,8 @@ from .scalar import ONE_STEP_METHODS, finish_run
 from .settings import Epsilons
 from .world import World
 
+DRAW_ON_DEMAND = 256  # lanes from which the world's uniforms are drawn per step, not in blocks
+
 
 @dataclass
 class Records:
@@ -65,7 +67,7 @@ class Uniforms:
 
     ``Generator.random`` gives the same numbers in one block as in many calls, so ``take(n)``
     returns what ``rng.random(n)`` would have, for the price of a slice. :meth:`rewind` puts
-    ``rng`` back where drawing on demand would have left it.
+    ``rng`` back where drawing on demand would have left it. ``size = 0`` draws on demand.
     """
 
     def __init__(self, rng: np.random.Generator, size: int) -> None:
@@ -76,6 +78,8 @@ class Uniforms:
         self.marks: list[tuple[int, dict]] = []  # (position, generator state) of the last two draws
 
     def take(self, n: int) -> np.ndarray:
+        if not self.size:  # no blocks: draw on demand
+            return self.rng.random(n)
         if self.pos + n > self.block.size:
             self.marks = [*self.marks[-1:], (self.drawn, self.rng.bit_generator.state)]
             fresh = self.rng.random(max(self.size, n))
@@ -87,6 +91,8 @@ class Uniforms:
 
     def rewind(self) -> None:
         """Leave ``rng`` as if only the numbers handed out had been drawn (and forget the rest)."""
+        if not self.size:
+            return
         for position, state in reversed(self.marks):
             if position <= self.handed:
                 self.rng.bit_generator.state = state
@@ -119,8 +125,9 @@ def simulate(
     n_lanes = runs if lanes is None else min(lanes, runs)
     scalar_ok = method in ONE_STEP_METHODS and episode_callback is None
     bar = tqdm(total=runs * episodes, desc=desc, unit="ep", disable=not progress)
-    world_u = Uniforms(env_rng, max(4096, 8 * n_lanes))
-    learner.uniforms = Uniforms(rng, max(4096, 16 * n_lanes))
+    # Blocks pay off for a few lanes (one call for many steps); for many lanes a block's copy
+    # costs more than the call it saves, so those draw on demand (size 0).
+    world_u = Uniforms(env_rng, 0 if n_lanes >= DRAW_ON_DEMAND else max(4096, 8 * n_lanes))
     # Returns, discounted returns and lengths of closed episodes, one column per cell (copied into
     # records at the end): one gather and one scatter per step for all three.
     sums = np.zeros((3, runs * episodes))
@@ -151,9 +158,7 @@ def simulate(
             learner.flush_visits()
             _copy_sums(sums, records)
             sums = None
-            world_u.rewind()  # the scalar path draws from env_rng and rng itself, as if on demand
-            learner.uniforms.rewind()
-            learner.uniforms = None
+            world_u.rewind()  # the scalar path draws from env_rng itself, as if on demand
             episode = cell - run * episodes
             for i in range(run.size):
                 finish_run(
@@ -239,9 +244,6 @@ def simulate(
             a[f] = learner.act(base[f], s[f], eps if np.ndim(eps) == 0 else eps[f])
         else:
             a = learner.act(base, s, eps)
-    if learner.uniforms is not None:
-        learner.uniforms.rewind()  # leave rng where drawing on demand would have
-        learner.uniforms = None
     learner.flush_visits()
     if sums is not None:
         _copy_sums(sums, records)
