@@ -13,6 +13,7 @@
 from __future__ import annotations
 
 import sys
+import textwrap
 import time
 from pathlib import Path
 from typing import TextIO
@@ -120,18 +121,8 @@ def run_demo(
     print(_indent(grid.render_text(Q=exact.Q, decimals=3)), file=out)
     print(f"   learned with alpha_n, mean over the {runs} runs after {episodes} episodes:", file=out)
     print(_indent(grid.render_text(Q=Q_mean, decimals=3)), file=out)
-    print(
-        "   alpha_n keeps closing in (Watkins & Dayan 1992: sum alpha = inf, sum alpha^2 < inf); a constant",
-        file=out,
-    )
-    print(
-        "   alpha levels off at a noise floor that grows with alpha. At gamma 0.9 alpha_n is far slower: its",
-        file=out,
-    )
-    print(
-        "   error shrinks like n^-(1-gamma) = n^-0.1 (notebook 3 measures it); try 'qlearn-edu learn BookGrid'.",
-        file=out,
-    )
+    for line in slippery_reading(log_episodes, {k: np.median(v, axis=0) for k, v in curves.items()}):
+        print(textwrap.fill(line, 100, initial_indent="   ", subsequent_indent="   "), file=out)
     fig = plot_curves(
         log_episodes,
         curves,
@@ -186,3 +177,47 @@ def _save(save, fig, path: Path) -> Path:
 
 def _indent(text: str, by: str = "   ") -> str:
     return "\n".join(by + line for line in text.splitlines())
+
+
+def slippery_reading(episodes: np.ndarray, median_rms: dict[str, np.ndarray]) -> list[str]:
+    """The demo's reading of its slippery-grid curves, computed from them.
+
+    ``median_rms[label]`` is the median RMS error at ``episodes``; labels are the demo's rules.
+    From a third of the run to its end, a rule "keeps closing in" if its error fell by more than
+    10 %, and "levels off" if it moved by less than 10 % either way; the noise floor "grows with
+    alpha" if the larger constant alpha ends with the larger error.
+    """
+    mid = int(np.searchsorted(episodes, episodes[-1] // 3))
+    change = {k: float(v[-1] / v[mid]) for k, v in median_rms.items()}
+    span = f"from episode {episodes[mid]} to {episodes[-1]}"
+    lines = []
+    c_n = change["alpha_n = 1/(1+visits)"]
+    if c_n < 0.9:
+        lines.append(
+            f"alpha_n keeps closing in: its error fell by {1 - c_n:.0%} {span} (Watkins & Dayan 1992: "
+            "sum alpha = inf, sum alpha^2 < inf)."
+        )
+    else:
+        lines.append(f"alpha_n's error changed by {c_n - 1:+.0%} {span}: it did not keep closing in here.")
+    flat = [k for k in ("constant alpha = 0.1", "constant alpha = 0.5") if abs(change[k] - 1) < 0.1]
+    end_01 = float(median_rms["constant alpha = 0.1"][-1])
+    end_05 = float(median_rms["constant alpha = 0.5"][-1])
+    if len(flat) == 2:
+        lines.append(
+            f"Both constant alphas level off (error within 10 % {span}), at {end_01:.3f} (0.1) and {end_05:.3f} (0.5):"
+        )
+        lines.append(
+            "a noise floor that grows with alpha."
+            if end_05 > end_01
+            else "the larger alpha does not end higher here."
+        )
+    else:
+        moved = ", ".join(
+            f"{k[-3:]}: {change[k] - 1:+.0%}" for k in ("constant alpha = 0.1", "constant alpha = 0.5")
+        )
+        lines.append(f"The constant alphas' errors changed by {moved} {span}: not (yet) level.")
+    lines.append(
+        "At gamma 0.9 alpha_n is far slower (theory: error ~ n^-(1-gamma) = n^-0.1; notebook 3 "
+        "measures it); try 'qlearn-edu learn BookGrid'."
+    )
+    return lines
