@@ -109,7 +109,7 @@ def test_what_is_shown_is_the_greedy_and_the_exact_policy():
 def test_default_budget_at_dt_005_learns_and_the_exact_policy_swings_up():
     """The demo's defaults (3 runs x 32 pendulums x 40 s) at the first δt it shows: advantage
     updating with held exploration swings up from most starts in every run, well ahead of
-    Q-learning, and from hanging down in most runs (Q-learning in none); the exact policy is
+    Q-learning, and from hanging down in most runs (Q-learning in none); the grid-DP policy is
     upright within 5 s from hanging down."""
     model = learned_policies(0.05)
     au = model.scores[("advantage updating", "held")]

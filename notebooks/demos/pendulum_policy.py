@@ -18,7 +18,8 @@
 # Q-learning and advantage updating, each with ε-greedy or held exploration, learn to swing the
 # pendulum up from the same physical experience (3 runs × 32 pendulums × 40 s) at the δt you
 # choose, with the `dt-robustness` experiment's settings. Left: a run's greedy torque over the
-# phase space, with its rollout from hanging down; middle: the exact optimal policy at that δt;
+# phase space, with its rollout from hanging down; middle: the policy optimal for a 64 × 51 grid
+# MDP of the pendulum at that δt (exact for the grid MDP; its own rollouts score it in the pendulum);
 # right: both rollouts, angle from upright against time. Run the cell (Shift-Enter); a δt is
 # trained on its first visit (a progress bar; about 15 s of computing at δt = 0.002 s,
 # measured on a 2-core machine, and longer when the machine is busy), then every control only
@@ -33,9 +34,9 @@ demo = pendulum_policy(dt=0.05)
 display(demo)
 
 # %% [markdown]
-# **To show:** compare the learned map with the exact policy's at δt = 0.05 s, then move δt to
+# **To show:** compare the learned map with the grid-DP policy's at δt = 0.05 s, then move δt to
 # 0.002 s and compare again, for each learner and exploration; flip through the runs. The status
-# line gives each run's score (reward per second from seven starts) against the exact optimum
+# line gives each run's score (reward per second from seven starts) against the grid-DP policy's
 # and zero torque, computed from the runs shown — read the numbers before drawing a conclusion.
 
 # %%

@@ -6,7 +6,7 @@
   under a δt slider: the action gap vanishes with δt, A does not.
 * :func:`exploration_dt` — ε-greedy, held and OU exploration under a δt slider, in physical time.
 * :func:`pendulum_policy` — the pendulum policy learned by Q-learning or advantage updating at a
-  chosen δt, next to the exact optimal policy, with a rollout from hanging down.
+  chosen δt, next to the grid MDP's optimal policy, with a rollout from hanging down.
 
 Every callback of a demo is guarded: an exception is shown in the demo's status line and
 recorded, so that :func:`check_callbacks` (run by the notebook tests after each notebook) can

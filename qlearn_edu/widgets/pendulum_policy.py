@@ -1,4 +1,4 @@
-"""Lecture demo: the pendulum policy learned at a chosen δt, next to the exact optimal policy.
+"""Lecture demo: the pendulum policy learned at a chosen δt, next to the grid MDP's optimal policy.
 
 Two ways of learning from the same seconds of experience, sampled every δt (Tallec, Blier &
 Ollivier 2019; Baird 1994), linear in the same tile coding:
@@ -14,8 +14,10 @@ lockstep loop with the ``dt-robustness`` experiment's default step sizes, explor
 features (read from the experiment's signature) — exactly the learners its
 :func:`~qlearn_edu.experiments.dt_robustness.run_methods` builds for the methods "Q-learning",
 "Q-learning + held", "AU + epsilon-greedy" and "advantage updating" (tested bit for bit) — and
-shows a run's greedy torque over the phase space next to the exact optimal policy of the grid MDP
-at that δt (:func:`~qlearn_edu.continuous.solve_grid`), and the greedy rollout from hanging down.
+shows a run's greedy torque over the phase space next to the policy that is optimal for a 64 x 51
+grid MDP of the pendulum at that δt (:func:`~qlearn_edu.continuous.solve_grid`: exact for the
+grid MDP, a reference for the pendulum, scored by its own rollouts), and the greedy rollout from
+hanging down.
 Training is cached per δt (with a progress bar: a few seconds at the smallest δt), so once a δt
 is trained, every control only redraws.
 """
@@ -365,11 +367,12 @@ def _status(model: LearnedPolicies, pair: tuple[str, str], k: int, label: str) -
     mean = model.scores[pair].mean()
     return (
         f"<b>δt = {model.dt:g} s</b>, {label}, run {k + 1}: <b>{model.scores[pair][k]:.2f}</b> reward per "
-        f"second from seven starts (mean of the {model.seeds} runs {mean:.2f}; the exact optimum earns "
-        f"{model.exact_score:.2f}, zero torque {model.references['zero torque']:.2f}). From hanging down it "
-        f"earns {model.hanging[pair][k]:.2f} per second (exact {model.exact_hanging:.2f}). Its greedy torque "
-        f"is optimal on {model.optimal[pair][k]:.0%} of states and gives up {model.loss[pair][k]:.2f} per "
-        f"second there. Each run had {model.experience:g} s of experience."
+        f"second from seven starts (mean of the {model.seeds} runs {mean:.2f}; the grid-DP policy, optimal "
+        f"for the grid MDP, earns {model.exact_score:.2f} in the pendulum, zero torque "
+        f"{model.references['zero torque']:.2f}). From hanging down it earns {model.hanging[pair][k]:.2f} per "
+        f"second (grid-DP policy {model.exact_hanging:.2f}). Its greedy torque agrees with the grid-DP "
+        f"policy on {model.optimal[pair][k]:.0%} of states and gives up {model.loss[pair][k]:.2f} per "
+        f"second there by the grid MDP's advantages. Each run had {model.experience:g} s of experience."
     )
 
 
@@ -384,7 +387,7 @@ def pendulum_policy(
     seeds: int = 3,
     seed: int = 0,
 ) -> DemoWidget:
-    """A demo of the pendulum policy learned at a chosen δt, next to the exact optimal policy.
+    """A demo of the pendulum policy learned at a chosen δt, next to the grid MDP's optimal policy.
 
     Controls (``demo.controls``): ``dt`` (a slider over :data:`DTS`, seconds), ``method``
     (:data:`METHODS`), ``exploration`` (:data:`EXPLORATIONS`), ``run`` (which of the ``seeds``
@@ -446,7 +449,7 @@ def pendulum_policy(
     progress.layout.visibility = "hidden"
     demo = DemoWidget(
         name="pendulum_policy",
-        title="The pendulum policy learned at δt, next to the exact optimal policy at that δt",
+        title="The pendulum policy learned at δt, next to the grid MDP's optimal policy at that δt",
         controls=controls,
         rows=[["dt", "method"], ["exploration", "run", "prepare"]],
         extra=[progress],
@@ -501,7 +504,7 @@ def pendulum_policy(
                 model.theta,
                 model.omega,
                 n_actions=len(model.torques),
-                title=f"exact optimum, δt = {model.dt:g} s",
+                title=f"grid-DP optimum, δt = {model.dt:g} s",
                 ylabel="",
             )
             draw_phase_path(axes["exact"], model.exact_rollout)
@@ -509,9 +512,9 @@ def pendulum_policy(
             draw_angle_from_upright(
                 axes["rollout"],
                 model.times,
-                {"learned": model.rollouts[pair][k], "exact optimal": model.exact_rollout},
-                colors={"learned": "black", "exact optimal": "#CC79A7"},
-                styles={"exact optimal": "--"},
+                {"learned": model.rollouts[pair][k], "grid-DP policy": model.exact_rollout},
+                colors={"learned": "black", "grid-DP policy": "#CC79A7"},
+                styles={"grid-DP policy": "--"},
                 title="from hanging down",
             )
             axes["rollout"].set_ylabel("")  # the ticks say it: angle from upright, π = down
