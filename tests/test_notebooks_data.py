@@ -34,9 +34,10 @@ TINY = {
 
 @pytest.fixture(scope="module")
 def tiny():
-    """The current experiment's report at tiny settings, through its JSON form (as stored)."""
+    """The current experiment's report at tiny settings, through its JSON form as the documented
+    command stores it (``--json --data``: no run-time table, so that a seed gives the same file)."""
     report = get_experiment("dt-robustness")(**TINY)
-    return load_report(json.loads(report.to_json(include_data=True)))
+    return load_report(json.loads(report.to_json(include_data=True, include_timings=False)))
 
 
 @pytest.fixture(scope="module", params=sorted(STORED_REPORTS))
