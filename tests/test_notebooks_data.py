@@ -128,10 +128,9 @@ def test_stored_tables_agree_with_their_data(stored):
 
 
 def test_regenerating_gives_the_same_tables(tiny):
-    again = get_experiment("dt-robustness")(**TINY)
-    for a, b in zip(tiny.tables, again.tables, strict=True):
-        if not a.title.startswith("Run time"):
-            assert json.loads(json.dumps(b.to_dict()))["rows"] == a.rows, a.title
+    again = [t for t in get_experiment("dt-robustness")(**TINY).tables if not t.title.startswith("Run time")]
+    for a, b in zip(tiny.tables, again, strict=True):
+        assert json.loads(json.dumps(b.to_dict()))["rows"] == a.rows, a.title
 
 
 def test_load_report_round_trip(tmp_path, tiny):
