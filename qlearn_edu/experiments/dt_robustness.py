@@ -48,7 +48,7 @@ from ..continuous.starts import grid_starts, pendulum_starts
 from ..continuous.system import ContinuousSystem, check_dt
 from ..continuous.vector import ContinuousVectorEnv
 from ..exploration import EpsilonGreedy, HeldExploration, MixedExploration
-from ..learning.continuous_evaluation import evaluate
+from ..learning.continuous_evaluation import evaluate, evaluate_snapshots, snapshot
 from ..learning.continuous_training import train
 from ..learning.linear_learners import LANE_CEILING, AdvantageLearner, QLearner
 from . import experiment
@@ -214,12 +214,11 @@ def run_methods(
     discs: list[list[np.ndarray]] = [[] for _ in methods]
     eval_seed = int(rng.integers(2**31))
 
+    frozen: list[list[Any]] = []
+
     def checkpoint(_t: float) -> None:
-        ev = evaluate(system, dt, learners, starts, seconds=st.episode_seconds, seed=eval_seed)
-        for i, (lr, runs) in enumerate(where):
-            j = learners.index(lr)
-            rates[i].append(ev.reward_rate[j][runs])
-            discs[i].append(ev.discounted[j][runs])
+        # Scored after training, all checkpoints in one lockstep pass (the same numbers).
+        frozen.append([snapshot(lr) for lr in learners])
 
     t0 = time.process_time()
     out = train(
@@ -232,6 +231,11 @@ def run_methods(
         progress=progress,
         desc=f"{system.name} dt={dt:g}",
     )
+    for ev in evaluate_snapshots(system, dt, frozen, starts, seconds=st.episode_seconds, seed=eval_seed):
+        for i, (lr, runs) in enumerate(where):
+            j = learners.index(lr)
+            rates[i].append(ev.reward_rate[j][runs])
+            discs[i].append(ev.discounted[j][runs])
     return {
         "times": np.array(marks) * st.n_envs,
         "rate": {m.name: np.array(r) for m, r in zip(methods, rates, strict=True)},
