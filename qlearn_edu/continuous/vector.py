@@ -42,8 +42,9 @@ _MODES = {"same_step": AutoresetMode.SAME_STEP, "next_step": AutoresetMode.NEXT_
 class ContinuousVectorEnv(VectorEnv):
     """``num_envs`` copies of a continuous system sampled every ``dt`` seconds, stepped together.
 
-    Attributes ``state`` (num_envs, d) (the integrators' states), ``steps`` (num_envs,) and
-    ``time`` (num_envs,) seconds since each copy's reset; ``gamma = gamma_per_second**dt``.
+    Attributes ``state`` (num_envs, d) (the integrators' states; assign a new array to move the
+    copies, do not edit it in place), ``steps`` (num_envs,) and ``time`` (num_envs,) seconds since
+    each copy's reset; ``gamma = gamma_per_second**dt``.
     ``infos["time"]`` after a step holds each copy's physical time at the end of that step.
     """
 
@@ -97,6 +98,8 @@ class ContinuousVectorEnv(VectorEnv):
         self.state: np.ndarray | None = None
         self.steps = np.zeros(self.num_envs, dtype=np.int64)
         self._done = np.zeros(self.num_envs, dtype=bool)
+        # (state, wrap(state)) of the last observation: the next step's reward reuses the wrap.
+        self._wrapped: tuple[np.ndarray, np.ndarray] | None = None
 
     @property
     def time(self) -> np.ndarray:
@@ -138,7 +141,9 @@ class ContinuousVectorEnv(VectorEnv):
             self.state = self.system.sample_start(self.np_random, self.num_envs)
         self.steps = np.zeros(self.num_envs, dtype=np.int64)
         self._done = np.zeros(self.num_envs, dtype=bool)
-        return self.system.wrap(self.state), {"time": self.time.astype(float)}
+        obs = self.system.wrap(self.state)
+        self._wrapped = (self.state, obs.copy())
+        return obs, {"time": self.time.astype(float)}
 
     def step(self, actions: Any):
         if self.state is None:
@@ -150,12 +155,19 @@ class ContinuousVectorEnv(VectorEnv):
             s_next = sys_.step(s, u, dt)
             reward = sys_.reward_density(s, u) * dt
         else:
-            s_next, reward = sys_.step_actions(s, self._action_indices(actions), dt)
-        terminated = sys_.terminal(s_next)
-        if terminated.any():
-            reward = reward + np.where(terminated, sys_.terminal_reward(s_next), 0.0)
+            # The observation of s returned by the last step is wrap(s): step_actions may use it.
+            cached = self._wrapped
+            wrapped = cached[1] if cached is not None and cached[0] is s else None
+            s_next, reward = sys_.step_actions(s, self._action_indices(actions), dt, wrapped)
         self.steps = self.steps + 1
-        truncated = ~terminated & (self.steps >= self.max_steps)
+        if type(sys_).terminal is ContinuousSystem.terminal:  # no terminal region (the pendulum)
+            terminated = np.zeros(self.num_envs, dtype=bool)
+            truncated = self.steps >= self.max_steps
+        else:
+            terminated = sys_.terminal(s_next)
+            if terminated.any():
+                reward = reward + np.where(terminated, sys_.terminal_reward(s_next), 0.0)
+            truncated = ~terminated & (self.steps >= self.max_steps)
         infos: dict[str, Any] = {}
         if self.autoreset_mode is AutoresetMode.NEXT_STEP:
             # Copies that ended at the previous step only reset now.
@@ -167,7 +179,7 @@ class ContinuousVectorEnv(VectorEnv):
                 terminated[was_done] = False
                 truncated[was_done] = False
             self._done = terminated | truncated
-            self.state = s_next
+            self.state, self._wrapped = s_next, None
             infos["time"] = self.time.astype(float)
             return sys_.wrap(s_next), reward, terminated, truncated, infos
         done = terminated | truncated
@@ -182,6 +194,7 @@ class ContinuousVectorEnv(VectorEnv):
             obs = obs.copy()
             obs[done] = sys_.wrap(s_next[done])
         self.state = s_next
+        self._wrapped = (s_next, obs.copy())  # a copy: the caller may change the obs it gets
         return obs, reward, terminated, truncated, infos
 
 

@@ -21,6 +21,7 @@ from .linear_learners import AdvantageLearner, QLearner
 __all__ = ["train"]
 
 _STOCK_UPDATES = (QLearner.update, AdvantageLearner.update)
+_STOCK_LANE_ROWS = QLearner.lane_rows
 
 
 def train(
@@ -68,16 +69,29 @@ def train(
         else:
             groups.append([j])
     spans = [slice(slices[g[0]].start, slices[g[-1]].stop) for g in groups]
+    # Learner j's lanes in its group's block: (group, slice of the block), in learner order.
+    place = [(0, slice(0, 0))] * len(learners)
+    for i, (g, sp) in enumerate(zip(groups, spans, strict=True)):
+        for j in g:
+            place[j] = (i, slice(slices[j].start - sp.start, slices[j].stop - sp.start))
+    # With the stock lane_rows (run * F + phi), a group's rows are one addition of its learners'
+    # offsets side by side to its features (the same integers, split like the features).
+    fold = all(type(lr).lane_rows is _STOCK_LANE_ROWS for lr in learners)
+    offsets = [
+        np.concatenate([learners[j].lane_rows(np.zeros((learners[j].n_lanes, 1), np.int64)) for j in g])
+        for g in groups
+    ]
 
     def features_of(x: np.ndarray) -> list[np.ndarray]:
         return [learners[g[0]].phi(x[sp]) for g, sp in zip(groups, spans, strict=True)]
 
     def split(blocks: list[np.ndarray]) -> list[np.ndarray]:
-        out: list[Any] = [None] * len(learners)
-        for g, sp, block in zip(groups, spans, blocks, strict=True):
-            for j in g:
-                out[j] = block[slices[j].start - sp.start : slices[j].stop - sp.start]
-        return out
+        return [blocks[i][part] for i, part in place]
+
+    def rows_of(blocks: list[np.ndarray], phis: list[np.ndarray]) -> list[np.ndarray]:
+        if fold:
+            return split([off + b for off, b in zip(offsets, blocks, strict=True)])
+        return [lr.lane_rows(phi) for lr, phi in zip(learners, phis, strict=True)]
 
     if reset:
         obs, _ = env.reset(seed=int(rng.integers(2**63 - 1)))
@@ -94,10 +108,11 @@ def train(
     # update from it and, one step later, the update into it. A learner whose class overrides
     # update() (a subclass) is updated through it instead.
     stock = [type(lr).update in _STOCK_UPDATES for lr in learners]
-    rows = [lr.lane_rows(phi) for lr, phi in zip(learners, phis, strict=True)]
+    rows = rows_of(blocks, phis)
+    lanes = list(zip(learners, slices, stock, strict=True))
     for t in tqdm(range(1, steps + 1), desc=desc, disable=not progress, leave=False, mininterval=0.5):
         raws = [lr.raw_at(rw) for lr, rw in zip(learners, rows, strict=True)]
-        for lr, sl, phi, raw in zip(learners, slices, phis, raws, strict=True):
+        for (lr, sl, _), phi, raw in zip(lanes, phis, raws, strict=True):
             actions[sl] = lr.act(phi, rng, raw)
         obs, r, terminated, truncated, infos = env.step(actions)
         done = terminated | truncated
@@ -106,12 +121,12 @@ def train(
         s_next = np.where(done[:, None], infos["final_obs"], obs) if any_done else obs
         blocks = features_of(s_next)
         phis_next = split(blocks)
-        rows_next = [lr.lane_rows(phi) for lr, phi in zip(learners, phis_next, strict=True)]
-        for j, (lr, sl, raw) in enumerate(zip(learners, slices, raws, strict=True)):
-            if stock[j]:
-                lr.update_at(rows[j], actions[sl], r[sl], rows_next[j], terminated[sl], raw)
+        rows_next = rows_of(blocks, phis_next)
+        for j, (lr, sl, is_stock) in enumerate(lanes):
+            if is_stock:
+                lr.update_at(rows[j], actions[sl], r[sl], rows_next[j], terminated[sl], raws[j])
             else:
-                lr.update(phis[j], actions[sl], r[sl], phis_next[j], terminated[sl], raw)
+                lr.update(phis[j], actions[sl], r[sl], phis_next[j], terminated[sl], raws[j])
         if any_done:
             # Lanes that finished continue from their new start state with fresh exploration.
             for i, sp in enumerate(spans):
@@ -120,7 +135,7 @@ def train(
                     blocks[i] = blocks[i].copy()
                     blocks[i][d] = learners[groups[i][0]].phi(obs[sp][d])
             phis_next = split(blocks)
-            rows_next = [lr.lane_rows(phi) for lr, phi in zip(learners, phis_next, strict=True)]
+            rows_next = rows_of(blocks, phis_next)
             for j, (lr, sl) in enumerate(zip(learners, slices, strict=True)):
                 d = done[sl]
                 if d.any():
