@@ -146,7 +146,8 @@ class Pendulum(ContinuousSystem):
         else:
             s_next = np.stack(np.broadcast_arrays(newth, newthdot), axis=-1)
         angle = angle_normalize(th) if wrapped is None else wrapped[..., 0]
-        reward = -(angle**2 + 0.1 * thdot**2 + torque_cost[a]) * dt
+        # -(c) * dt, as x * (-dt): IEEE negation and rounding are symmetric, so the same bits.
+        reward = (angle**2 + 0.1 * thdot**2 + torque_cost[a]) * -dt
         return s_next, reward
 
     def _action_terms(self) -> tuple[np.ndarray, np.ndarray]:

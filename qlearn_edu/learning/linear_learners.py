@@ -110,6 +110,7 @@ class _LinearLearner:
         self._ones = np.ones(self.k)
         self._sum_actions = np.tile(np.eye(self.n_actions), (self.k, 1))  # (k A, A): sums over k
         self._lanes = np.arange(self.n_lanes)
+        self._lane_cells = self._lanes * self.n_actions  # flat index of (lane, 0) in an (n_lanes, A) array
         # Each lane's step is scaled by lane_scale = min(1, LANE_CEILING / n_envs) (module docstring).
         self.lane_scale = min(1.0, LANE_CEILING / self.n_envs)
 
@@ -152,6 +153,11 @@ class _LinearLearner:
         if table.ndim == 1:
             return g @ self._ones
         return g.reshape(rows.shape[0], -1) @ self._sum_actions
+
+    def _at_actions(self, values: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """``values[l, a[l]]`` of every lane ``l`` (values (n_lanes, A)): one flat ``take``, the
+        same numbers as the fancy index ``values[lanes, a]`` at a fraction of its cost."""
+        return values.reshape(-1).take(self._lane_cells + a)
 
     def _add(self, table: np.ndarray, idx: np.ndarray, step: np.ndarray) -> None:
         """``table.flat[idx[l, j]] += step[l]`` for every lane ``l`` and active feature ``j``."""
@@ -266,9 +272,11 @@ class QLearner(_LinearLearner):
         without its checks (the trainer's hot loop computes each state's rows once)."""
         A = self.n_actions
         table = self.w.reshape(-1, A)
-        q_sa = (self._sum(table, rows) if raw is None else raw)[self._lanes, a]
+        q_sa = self._at_actions(self._sum(table, rows) if raw is None else raw, a)
         q_next = row_max(self._sum(table, rows_next))
-        delta = r + self.gamma_dt * np.where(terminated, 0.0, q_next) - q_sa
+        if terminated.any():  # (no where() when nothing ends: the same numbers)
+            q_next = np.where(terminated, 0.0, q_next)
+        delta = r + self.gamma_dt * q_next - q_sa
         self._add(self.w, rows * A + a[:, None], self._step * delta)
         return delta
 
@@ -365,9 +373,11 @@ class AdvantageLearner(_LinearLearner):
         v = self.v.reshape(-1)
         abar = self._sum(self.w.reshape(-1, A), rows) if raw is None else raw
         cached = self._raw_max
-        adv = abar[self._lanes, a] - (cached[1] if cached[0] is abar else row_max(abar))  # A(s, a)
+        adv = self._at_actions(abar, a) - (cached[1] if cached[0] is abar else row_max(abar))  # A(s, a)
         v_s = self._sum(v, rows)
-        v_next = np.where(terminated, 0.0, self._sum(v, rows_next))
+        v_next = self._sum(v, rows_next)
+        if terminated.any():  # (no where() when nothing ends: the same numbers)
+            v_next = np.where(terminated, 0.0, v_next)
         drift = (v_next - v_s) / dt + v_next * self.decay_rate  # (gamma**dt V' - V) / dt
         delta = r / dt + drift - adv
         self._add(self.v, rows, self._step_v * delta)
