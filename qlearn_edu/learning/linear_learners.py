@@ -161,7 +161,7 @@ class _LinearLearner:
 
     def _add(self, table: np.ndarray, idx: np.ndarray, step: np.ndarray) -> None:
         """``table.flat[idx[l, j]] += step[l]`` for every lane ``l`` and active feature ``j``."""
-        np.add.at(table.reshape(-1), idx.ravel(), np.repeat(step, idx.shape[1]))
+        np.add.at(table.reshape(-1), idx.ravel(), step.repeat(idx.shape[1]))  # (the method: no dispatch)
 
     def preferences(self, phi: np.ndarray, run: Any = None) -> np.ndarray:
         """What the greedy action maximizes (Q or A), shape (n, A)."""
