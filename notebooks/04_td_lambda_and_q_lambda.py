@@ -496,7 +496,9 @@ assert all(r[3] <= q_row[3] / 4 for r in trace_rows if r[0].startswith("Watkins"
 assert rows[("Peng's Q(λ)", "accumulating", 0.9)][3] > q_row[3] / 2  # Peng's, accumulating, λ 0.9: slow
 assert all(r[4] < q_row[4] for r in trace_rows)  # ... fewer runs get there at all: some stall
 optimal = [r[6] for r in trace_rows]
-print(f"runs optimal after 80 episodes: Q(λ) {min(optimal):.0%}–{max(optimal):.0%} per row, Q-learning {q_row[6]:.0%}")
+print(
+    f"runs optimal after 80 episodes: Q(λ) {min(optimal):.0%}–{max(optimal):.0%} per row, Q-learning {q_row[6]:.0%}"
+)
 assert all(r[6] < q_row[6] for r in trace_rows)  # fewer optimal after 80 episodes, in every row
 assert all(r[7] < q_row[7] for r in trace_rows)  # and the final greedy policies are worse on average
 
