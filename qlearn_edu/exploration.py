@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from ._checks import as_array, as_generator
-from ._fast import row_max
+from ._fast import greedy_picker, kth_greedy
 
 __all__ = [
     "EpsilonGreedy",
@@ -93,11 +93,17 @@ def pick_greedy(q: np.ndarray, u: Any) -> np.ndarray:
 
     The actions of ``G`` before the chosen one are those whose running count of greedy actions
     is at most ``k = floor(u |G|)``, so the chosen index is the number of such actions. (A row
-    containing NaN has an empty ``G``; callers check for NaN first.)
+    containing NaN has an empty ``G``; callers check for NaN first.) Batches of a few actions go
+    through byte tables (:class:`~qlearn_edu._fast.GreedyPicker`), which give the same picks.
     """
-    greedy = q == row_max(q)[..., None]
-    k = (u * greedy.sum(axis=-1)).astype(np.int64)
-    return (np.cumsum(greedy, axis=-1) <= k[..., None]).sum(axis=-1)
+    A = q.shape[-1]
+    if q.ndim == 2 and 0 < A <= 8 and np.shape(u) == q.shape[:1]:  # the common batch: no reshaping
+        return greedy_picker(A)(q, u)
+    if q.ndim >= 2 and 0 < A <= 8 and q.size:
+        rows = q.reshape(-1, A)
+        picks = greedy_picker(A)(rows, np.broadcast_to(u, q.shape[:-1]).reshape(-1))
+        return picks.reshape(q.shape[:-1])
+    return kth_greedy(q, u)
 
 
 def _greedy(q: np.ndarray, rng: np.random.Generator) -> np.ndarray:

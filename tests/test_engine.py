@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from qlearn_edu import FiniteMDP, GridWorld, value_iteration
-from qlearn_edu.exploration import pick_greedy
+from qlearn_edu._fast import GreedyPicker, kth_greedy
 from qlearn_edu.learning import (
     expected_sarsa,
     naive_q_lambda,
@@ -26,7 +26,6 @@ from qlearn_edu.learning import (
     sarsa_lambda,
     watkins_q_lambda,
 )
-from qlearn_edu.learning.engine.learners import GreedyPicker
 
 ONE_STEP = {"q_learning": q_learning, "sarsa": sarsa, "expected_sarsa": expected_sarsa}
 LAMBDA = {"watkins": watkins_q_lambda, "peng": peng_q_lambda, "naive": naive_q_lambda, "sarsa": sarsa_lambda}
@@ -136,7 +135,7 @@ def test_engine_arguments_are_checked():
 
 
 @pytest.mark.parametrize("A", [1, 2, 3, 4, 5, 8, 11])
-def test_the_engines_greedy_picker_is_pick_greedy(A):
+def test_the_engines_greedy_picker_is_the_running_count_rule(A):
     """Every tie pattern (or many, for 11 actions) and uniforms at the edges of each interval."""
     rng = np.random.default_rng(A)
     if A <= 8:
@@ -149,6 +148,6 @@ def test_the_engines_greedy_picker_is_pick_greedy(A):
         [0.0, np.nextafter(0.5, 0.0), 0.5, np.nextafter(2 / 3, 0.0), 0.2, np.nextafter(1.0, 0.0)]
     )
     u = np.resize(edges, q.shape[0])
-    np.testing.assert_array_equal(GreedyPicker(A)(q, u), pick_greedy(q, u))
+    np.testing.assert_array_equal(GreedyPicker(A)(q, u), kth_greedy(q, u))
     nan_row = np.full((1, A), np.nan)
     assert GreedyPicker(A)(nan_row, np.array([0.7]))[0] == 0  # no greedy action: action 0

@@ -15,11 +15,10 @@ from typing import Any
 import numpy as np
 
 from .._checks import as_array, as_generator
-from .._fast import row_max
 from ..continuous.envs import episode_steps
 from ..continuous.system import ContinuousSystem, check_dt
 from ..continuous.timescale import discretized_gamma
-from ..exploration import _greedy
+from ..exploration import _greedy, pick_greedy
 
 __all__ = ["Evaluation", "evaluate", "evaluate_snapshots", "greedy_steps", "snapshot"]
 
@@ -236,10 +235,10 @@ def _fused_greedy_steps(
     The same numbers as one :func:`greedy_steps` per list: the states, features and rewards are
     elementwise in the lanes; the greedy preferences are the same sums of the same weights,
     gathered from all lists' parameters stacked into one table; and the tie-breaking keys of a
-    step, which :func:`greedy_steps` draws policy by policy as ``rng.random((n_j, A))`` (the
-    kernel of :func:`~qlearn_edu.exploration.greedy_action`), are one draw ``(sum_j n_j, A)``
-    (the same doubles in the same order), shared by every list since each list's run would
-    restart the stream from the same seed.
+    step, which :func:`greedy_steps` draws policy by policy as ``rng.random(n_j)`` (the kernel
+    of :func:`~qlearn_edu.exploration.greedy_action`: one uniform per lane), are one draw
+    ``(sum_j n_j,)`` (the same doubles in the same order), shared by every list since each
+    list's run would restart the stream from the same seed.
     """
     n_starts = starts.shape[0]
     first = snapshots[0]
@@ -265,11 +264,10 @@ def _fused_greedy_steps(
         for _ in range(steps):
             obs = system.wrap(s)
             q = lead._sum(table, row_offset + lead.features.indices(obs)).reshape(n_lists, n_lanes, A)
-            m = row_max(q)
-            if np.isnan(m).any():  # as greedy_action: a NaN anywhere in a row makes its max NaN
+            if np.isnan(q).any():  # as greedy_action
                 raise ValueError(f"q_values contains NaN: {' '.join(repr(q).split())[:80]}")
-            keys = rng.random((n_lanes, A))
-            a = np.where(q == m[..., None], keys, -1.0).argmax(axis=-1).reshape(-1)
+            u = rng.random(n_lanes)  # greedy_action's one uniform per lane, the same for each list
+            a = pick_greedy(q, np.broadcast_to(u, (n_lists, n_lanes))).reshape(-1)
             s_next, r = system.step_actions(s, a, dt, obs)
             term = system.terminal(s_next)
             if all_alive and not term.any():

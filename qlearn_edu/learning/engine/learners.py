@@ -26,77 +26,9 @@ from typing import Any
 
 import numpy as np
 
-from ..._fast import row_max
-from ...exploration import epsilon_greedy_probs, pick_greedy
+from ..._fast import GreedyPicker, row_max
+from ...exploration import epsilon_greedy_probs
 from .settings import StepSizes
-
-
-class GreedyPicker:
-    """:func:`~qlearn_edu.exploration.pick_greedy` for many rows at once, cheaply.
-
-    For ``A <= 8`` actions a row's greedy mask, written into a row of ``W = 4`` (or 8) bytes
-    padded with False, is read as one ``W``-byte word; multiplying the word by a constant gathers
-    the ``W`` low bits into its top byte (the classic bit-gathering multiply), a small integer
-    ``code`` naming the greedy set. Two small tables built with the same arithmetic give ``|G|``
-    and the ``k``-th greedy action of every code, so a pick costs a few whole-array operations.
-    The arithmetic on ``u`` is :func:`~qlearn_edu.exploration.pick_greedy`'s (``floor(u * |G|)``
-    in floats), so the picks are the same. A row with NaN (empty ``G``) gets action 0. Wider
-    rows use ``pick_greedy`` itself.
-    """
-
-    def __init__(self, A: int) -> None:
-        self.A = A
-        self.small = A <= 8
-        if not self.small:
-            return
-        W = 4 if A <= 4 else 8
-        self.word = np.uint32 if W == 4 else np.uint64
-        self.magic = self.word(0x01020408 if W == 4 else 0x0102040810204080)
-        self.shift = self.word(8 * (W - 1))
-        self._mask = np.zeros((0, W), dtype=bool)
-        # Every greedy set (bit pattern), its code by the same arithmetic, then the tables.
-        patterns = np.arange(1 << A)
-        member = (patterns[:, None] >> np.arange(A)) & 1 == 1  # (2**A, A): is action a in G?
-        padded = np.zeros((1 << A, W), dtype=bool)
-        padded[:, :A] = member
-        codes = self._gather(padded)
-        self.count = np.zeros(1 << W)  # |G| per code
-        kth = np.zeros((1 << W, A), dtype=np.int64)  # k-th greedy action per code (0 if none)
-        for code, row in zip(codes.tolist(), member, strict=True):
-            G = np.flatnonzero(row)
-            self.count[code] = G.size
-            kth[code, : G.size] = G
-        self.kth = kth.reshape(-1)
-        self.times_A = np.arange(1 << W) * A  # a code's first entry in kth
-
-    def _gather(self, mask: np.ndarray) -> np.ndarray:
-        """The code of each row of a padded (m, W) bool mask."""
-        code = mask.view(self.word).reshape(mask.shape[0]) * self.magic
-        code >>= self.shift
-        return code
-
-    def __call__(self, q: np.ndarray, u: np.ndarray) -> np.ndarray:
-        if not self.small:
-            pick = pick_greedy(q, u)
-            np.putmask(pick, pick >= self.A, 0)  # NaN rows
-            return pick
-        return self.from_codes(self.codes(q, row_max(q)), u)
-
-    def codes(self, q: np.ndarray, q_max: np.ndarray) -> np.ndarray:
-        """The greedy-set code of each row of ``q`` (m, A) whose maxima are ``q_max``."""
-        m = q.shape[0]
-        if self._mask.shape[0] < m:
-            self._mask = np.zeros((m, self._mask.shape[1]), dtype=bool)  # padding stays False
-        mask = self._mask[:m]
-        np.equal(q, q_max[:, None], out=mask[:, : self.A])
-        return self._gather(mask)
-
-    def from_codes(self, code: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """Greedy action number ``floor(u |G|)`` of each greedy-set ``code``."""
-        k = u * self.count.take(code)
-        index = self.times_A.take(code)
-        index += k.astype(np.intp)
-        return self.kth.take(index)
 
 
 class Tables:
