@@ -163,3 +163,38 @@ def test_bad_arguments_are_named():
         q_learning_live(alpha=2.0)
     with pytest.raises(ValueError, match="layout"):
         q_learning_live("Nowhere")
+
+
+def test_what_the_figure_compares_is_readable():
+    """demo.Q_star, demo.live and demo.error_curve() are what the figure shows: the exact Q* of the
+    current γ, the states the error is taken over, and one error point per step (plus one when γ
+    moves Q*), each point recomputed here from the learner's Q."""
+    demo = q_learning_live("CliffGrid", noise=0.1, alpha=0.5, epsilon=0.5, seed=4)
+    grid = ql.GridWorld("CliffGrid", noise=0.1)
+    live = np.array(
+        [grid.kind(s) not in (ql.gridworld.TERMINAL, ql.gridworld.CLIFF) for s in range(grid.mdp.n_states)]
+    )
+    np.testing.assert_array_equal(demo.live, live)
+    assert (~live).sum() > 1  # the cliff cells and the exit are left out
+    np.testing.assert_array_equal(demo.Q_star, ql.value_iteration(demo.model.mdp.with_gamma(0.9)).Q)
+    demo.controls["episodes"].value = 3
+    demo.controls["run"].click()
+    steps, err = demo.error_curve()
+    np.testing.assert_array_equal(steps, np.arange(demo.model.steps + 1))  # 0, then one per step
+    # replay the same run step by step: every point is max |Q̂ − Q*| over the live states
+    learner = LiveQLearner(demo.model.mdp, alpha=0.5, epsilon=0.5, gamma=0.9, seed=4)
+    errors = [np.abs(learner.Q - demo.Q_star)[live].max()]
+    learner.run(3, lambda _tr: errors.append(np.abs(learner.Q - demo.Q_star)[live].max()))
+    np.testing.assert_array_equal(err, errors)
+    assert err[-1] == np.abs(demo.model.Q - demo.Q_star)[live].max() and np.any(demo.model.Q != 0)
+    demo.controls["gamma"].value = 0.6  # Q* moves: one more point at the same step
+    steps2, err2 = demo.error_curve()
+    assert steps2.size == steps.size + 1 and steps2[-1] == steps[-1]
+    Q_06 = ql.value_iteration(demo.model.mdp.with_gamma(0.6)).Q
+    np.testing.assert_array_equal(demo.Q_star, Q_06)
+    assert err2[-1] == np.abs(demo.model.Q - Q_06)[live].max() != err[-1]
+    with pytest.raises(ValueError, match="read-only"):
+        demo.Q_star[0, 0] = 1.0  # the demo's own Q*, not a copy to scribble on
+    demo.controls["reset"].click()
+    steps3, err3 = demo.error_curve()
+    assert steps3.tolist() == [0] and err3[0] == np.abs(Q_06)[live].max()  # restarted with learning

@@ -174,7 +174,11 @@ def q_learning_live(
     ``gamma``, ``epsilon``, ``alpha_rule`` (``"1/(1+visits)"`` or ``"constant"``) and ``alpha``
     (applied from the next step; ``gamma`` also changes Q*), the buttons ``step``, ``episode``,
     ``run`` (``episodes`` episodes, with a progress bar) and ``reset`` (Q̂ = 0, the next seed),
-    and ``arrows`` (show Q̂'s greedy actions). ``demo.model`` is the :class:`LiveQLearner`.
+    and ``arrows`` (show Q̂'s greedy actions). ``demo.model`` is the :class:`LiveQLearner`;
+    what the figure compares it with is there too: ``demo.Q_star`` (the exact Q* shown),
+    ``demo.live`` (the states where the error is measured: not terminal, not cliff) and
+    ``demo.error_curve()`` (the error curve drawn: steps and ``max |Q̂ - Q*|``, one point per step,
+    one more at the same step when γ changes Q*, restarted with learning).
     """
     layout = check_choice("layout", layout, tuple(LAYOUTS))
     L = LAYOUTS[layout]
@@ -266,6 +270,12 @@ def q_learning_live(
     )
     state: dict[str, Any] = {"seed": seed, "world": None, "quiet": False}
 
+    def error_curve() -> tuple[np.ndarray, np.ndarray]:
+        """The error curve drawn: steps (updates) and max |Q̂ − Q*| over the live states."""
+        return np.array(state["curve_t"]), np.array(state["curve_err"])
+
+    demo.error_curve = error_curve
+
     def alpha_spec() -> Any:
         return "visits" if controls["alpha_rule"].value == _ALPHA_RULES[0] else controls["alpha"].value
 
@@ -276,6 +286,8 @@ def q_learning_live(
         state["world"] = grid
         # Errors are measured where the agent can stand: not in terminal or cliff cells.
         state["live"] = np.array([grid.kind(s) not in (TERMINAL, CLIFF) for s in range(grid.mdp.n_states)])
+        state["live"].setflags(write=False)
+        demo.live = state["live"]
         restart()
 
     def restart() -> None:
@@ -295,7 +307,9 @@ def q_learning_live(
 
     def exact() -> None:
         mdp = demo.model.mdp.with_gamma(demo.model.gamma)
-        state["Q_star"] = value_iteration(mdp, record=False).Q
+        Q_star = value_iteration(mdp, record=False).Q
+        Q_star.setflags(write=False)  # shared with demo.Q_star: read, never written
+        state["Q_star"] = demo.Q_star = Q_star
 
     def error() -> float:
         live = state["live"]
