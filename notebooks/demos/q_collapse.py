@@ -55,10 +55,12 @@ Q_line, A_line = lad.Q[:, :, j], lad.A[:, :, j]  # (δt, θ, torque)
 
 # "Visibly different Q at 0.1 s, on V by 0.01 s": the spread max_a Q − min_a Q along the line, as
 # a fraction of the Q panel's height (the range of Q on the line over every δt), exceeds 3 % at a
-# quarter of the line or more at 0.1 s; at 0.01 s it is under 1 % wherever |θ| ≥ 0.5 rad.
+# quarter of the line or more at 0.1 s; at 0.01 s it is under 1 % wherever |θ| ≥ 0.5 rad, and
+# over 3 % somewhere nearer upright ("there the Q curves still part").
 spread = np.ptp(Q_line, axis=-1) / np.ptp(Q_line)
 away = np.abs(theta) >= 0.5
 assert np.mean(spread[k1] > 0.03) >= 0.25 and np.all(spread[k2][away] < 0.01)
+assert spread[k2][~away].max() > 0.03
 print(
     f"Q spread > 3 % of the panel at {np.mean(spread[k1] > 0.03):.0%} of the line at 0.1 s; at 0.01 s "
     f"at most {spread[k2][away].max():.2%} for |θ| ≥ 0.5 rad, {spread[k2][~away].max():.1%} nearer upright"
@@ -74,13 +76,14 @@ print(f"Q map at 0.01 s: {faded:.1%} of its colour scale")
 # "The A curves hardly change": from 0.1 s to 0.01 s, as drawn (clipped to the A panel: its range
 # over every δt, the deepest 3 % of values left out), the A values move by less than 10 % of the
 # panel's height wherever |θ| ≥ 0.5 rad, and by less than 2 % at half of the line. "Next to
-# upright, where V is steepest": the largest move and the steepest V (at 0.01 s) are at |θ| < 0.5.
+# upright, where V is steepest, the dips of A change shape": there some A value moves by more than
+# 10 % of the panel, and the largest move and the steepest V (at 0.01 s) are both at |θ| < 0.5.
 low, high = np.nanpercentile(A_line, 3), np.nanmax(A_line)
 drawn = np.clip(A_line, low, high)
 moved = np.abs(drawn[k2] - drawn[k1]).max(axis=-1) / (high - low)
 slope = np.abs(np.gradient(lad.V[k2, :, j], theta))
 assert moved[away].max() < 0.1 and np.median(moved) < 0.02
-assert not away[np.argmax(moved)] and not away[np.argmax(slope)]
+assert moved[~away].max() > 0.1 and not away[np.argmax(moved)] and not away[np.argmax(slope)]
 print(
     f"A curves, 0.1 s → 0.01 s: at most {moved[away].max():.1%} of the panel for |θ| ≥ 0.5 rad "
     f"(median {np.median(moved):.1%}), up to {moved.max():.0%} nearer upright"
