@@ -157,6 +157,7 @@ class GreedyPicker:
             kth[code, : G.size] = G
         self.kth = kth.reshape(-1)
         self.times_A = np.arange(1 << W) * A  # a code's first entry in kth
+        self.full = codes[-1]  # the code of G = every action: its k-th action is k
 
     def _gather(self, mask: np.ndarray) -> np.ndarray:
         """The code of each row of a padded (m, W) bool mask."""

@@ -70,12 +70,15 @@ class Tables:
         q = self.rows.take(base + s, axis=0)
         pick = self.pick
         if pick.small:  # GreedyPicker's byte tables, inlined: this is the hottest call
-            k = u_pick * pick.count.take(code := pick.codes(q, row_max(q)))
+            # An exploring lane picks floor(u_pick * A) of all actions: the greedy rule applied
+            # to the set of every action (the same float product), so its code becomes that set.
+            code = pick.codes(q, row_max(q))
+            np.putmask(code, u_explore < eps, pick.full)
+            k = u_pick * pick.count.take(code)
             index = pick.times_A.take(code)
             index += k.astype(np.intp)
-            a = pick.kth.take(index)
-        else:
-            a = pick(q, u_pick)
+            return pick.kth.take(index)
+        a = pick(q, u_pick)
         explore = (u_explore < eps).nonzero()[0]  # a few lanes: work on them only
         a.put(explore, (u_pick.take(explore) * self.A).astype(np.intp))
         return a

@@ -152,6 +152,11 @@ def simulate(
     base_A = base * A
     a = learner.act(base, s, eps)
     step_r = np.empty(n_lanes)  # discount * r, preallocated
+    # The loop's attribute lookups, done once (a step is ~70 NumPy calls of ~1 µs: each saves).
+    act, learn, sample, take_u, starts = learner.act, learner.learn, world.sample, world_u.take, world.starts
+    on_policy, has_traces = learner.on_policy, learner.has_traces
+    extra = episode_callback is not None or records.history is not None or has_traces
+    limit = max_steps if max_steps is not None else np.inf
 
     while run.size:
         if scalar_ok and next_run == runs and run.size <= scalar_below:
@@ -170,34 +175,28 @@ def simulate(
             break
         pair = s * A
         pair += a
-        s_next, r, terminal = world.sample(pair, world_u.take(run.size))
+        s_next, r, terminal = sample(pair, take_u(run.size))
         pair += base_A  # the local pair s * A + a becomes the flat index into Q
         t += 1
-        a_next = learner.learn(run, base, s, a, pair, r, s_next, terminal, eps)
+        a_next = learn(run, base, s, a, pair, r, s_next, terminal, eps)
         if np.count_nonzero(r):  # adding zero rewards changes no sum (they start at +0.0), so skip them
             G += r
             np.multiply(discount, r, out=step_r[: run.size])
             Gd += step_r[: run.size]
         discount *= gamma
         s = s_next
-        if max_steps is None:
-            done = terminal
-        else:
-            done = t >= max_steps
-            done |= terminal
+        done = t >= limit
+        done |= terminal
         d = done.nonzero()[0]
         if not d.size:
-            if learner.on_policy:
-                a = a_next
-            else:
-                a = learner.act(base, s, eps)
+            a = a_next if on_policy else act(base, s, eps)
             continue
 
         # Close the episodes that ended (flat indices: few lanes, so few cheap calls).
         cd = cell.take(d)
         sums[:, cd] = acc[:3].take(d, axis=1)
         terminated.put(cd, terminal.take(d))
-        if episode_callback is not None or records.history is not None or learner.has_traces:
+        if extra:
             rd = run.take(d)
             if episode_callback is not None:
                 episode_callback(rd, cd - rd * episodes, learner.Q[rd].copy())
@@ -208,7 +207,7 @@ def simulate(
             keep = slot >= 0
             records.history[rd[keep], slot[keep]] = learner.Q[rd[keep]]
         acc[:, d] = fresh_acc
-        if learner.has_traces:
+        if has_traces:
             learner.end_episodes(d, rd)
         if progress:
             bar.update(d.size)
@@ -236,14 +235,14 @@ def simulate(
             if not run.size:
                 break
             f = np.flatnonzero(fresh)
-        s.put(f, world.starts(world_u.take(f.size)))
+        s.put(f, starts(take_u(f.size)))
         if epsilons.scalar is None:
             eps = epsilons.of(run, cell - run * episodes)
-        if learner.on_policy:
+        if on_policy:
             a = a_next
-            a[f] = learner.act(base[f], s[f], eps if np.ndim(eps) == 0 else eps[f])
+            a[f] = act(base[f], s[f], eps if np.ndim(eps) == 0 else eps[f])
         else:
-            a = learner.act(base, s, eps)
+            a = act(base, s, eps)
     learner.flush_visits()
     if sums is not None:
         _copy_sums(sums, records)
