@@ -89,20 +89,30 @@ def greedy_steps(
                     rows = row_offset[j] + phi[sl.start - span.start : sl.stop - span.start]
                     a[sl] = _greedy(policies[j].raw_at(rows), rng)  # greedy_action's kernel
             s_next, r = system.step_actions(s, a, dt, obs)
-            term = system.terminal(s_next)
-            if all_alive and not term.any():  # nothing ends (the pendulum never does)
-                s = s_next
-                yield s, r
-                continue
-            r = np.where(term, r + system.terminal_reward(s_next), r) * alive
-            alive &= ~term
-            all_alive = bool(alive.all())
-            s = np.where(alive[:, None], s_next, s)
+            s, r, all_alive = _end_terminated(system, s, s_next, r, alive, all_alive)
             yield s, r
-            if not alive.any():
+            if not all_alive and not alive.any():
                 return
 
     return blocks, run()
+
+
+def _end_terminated(
+    system: ContinuousSystem,
+    s: np.ndarray,
+    s_next: np.ndarray,
+    r: np.ndarray,
+    alive: np.ndarray,
+    all_alive: bool,
+) -> tuple[np.ndarray, np.ndarray, bool]:
+    """One step's bookkeeping of terminal states: a lane that reaches one gets its terminal reward
+    and then stays put with reward 0 (``alive`` is updated in place). Returns ``(s, r, all_alive)``."""
+    term = system.terminal(s_next)
+    if all_alive and not term.any():  # nothing ends (the pendulum never does)
+        return s_next, r, True
+    r = np.where(term, r + system.terminal_reward(s_next), r) * alive
+    alive &= ~term
+    return np.where(alive[:, None], s_next, s), r, bool(alive.all())
 
 
 def evaluate(
@@ -269,17 +279,9 @@ def _fused_greedy_steps(
             u = rng.random(n_lanes)  # greedy_action's one uniform per lane, the same for each list
             a = pick_greedy(q, np.broadcast_to(u, (n_lists, n_lanes))).reshape(-1)
             s_next, r = system.step_actions(s, a, dt, obs)
-            term = system.terminal(s_next)
-            if all_alive and not term.any():
-                s = s_next
-                yield s, r
-                continue
-            r = np.where(term, r + system.terminal_reward(s_next), r) * alive
-            alive &= ~term
-            all_alive = bool(alive.all())
-            s = np.where(alive[:, None], s_next, s)
+            s, r, all_alive = _end_terminated(system, s, s_next, r, alive, all_alive)
             yield s, r
-            if not alive.any():
+            if not all_alive and not alive.any():
                 return
 
     return blocks, run()
