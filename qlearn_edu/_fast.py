@@ -181,6 +181,20 @@ class GreedyPicker:
         np.equal(q, q_max[:, None], out=mask[:, : self.A])
         return self._gather(mask)
 
+    def epsilon_greedy(self, q: np.ndarray, eps, u_explore: np.ndarray, u_pick: np.ndarray) -> np.ndarray:
+        """Epsilon-greedy's action of each row of ``q`` (m, A) from its two uniforms: action
+        ``floor(u_pick A)`` where ``u_explore < eps``, greedy action number ``floor(u_pick |G|)``
+        elsewhere. An exploring row is the greedy rule applied to the set of every action (the
+        same float product ``u_pick * A``), so its code becomes that set's and one lookup serves all."""
+        if not self.small:
+            a = self(q, u_pick)
+            explore = (u_explore < eps).nonzero()[0]  # a few rows: work on them only
+            a.put(explore, (u_pick.take(explore) * self.A).astype(np.intp))
+            return a
+        code = self.codes(q, row_max(q))
+        np.putmask(code, u_explore < eps, self.full)
+        return self.from_codes(code, u_pick)
+
     def from_codes(self, code: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Greedy action number ``floor(u |G|)`` of each greedy-set ``code``."""
         k = u * self.count.take(code)

@@ -15,6 +15,7 @@ import pytest
 
 from qlearn_edu import FiniteMDP, GridWorld, value_iteration
 from qlearn_edu._fast import GreedyPicker, kth_greedy
+from qlearn_edu.exploration import epsilon_greedy
 from qlearn_edu.learning import (
     expected_sarsa,
     naive_q_lambda,
@@ -151,3 +152,16 @@ def test_the_engines_greedy_picker_is_the_running_count_rule(A):
     np.testing.assert_array_equal(GreedyPicker(A)(q, u), kth_greedy(q, u))
     nan_row = np.full((1, A), np.nan)
     assert GreedyPicker(A)(nan_row, np.array([0.7]))[0] == 0  # no greedy action: action 0
+
+
+@pytest.mark.parametrize("A", [3, 4, 11])
+def test_the_engines_epsilon_greedy_is_the_documented_batch_rule(A):
+    """GreedyPicker.epsilon_greedy (the engine's act) gives exploration.epsilon_greedy's actions for
+    the same uniforms: explore rows take floor(u_pick A), the others the k-th greedy action."""
+    q = np.random.default_rng(A).integers(0, 2, size=(4000, A)).astype(float)
+    eps = np.where(np.arange(4000) % 2 == 0, 0.3, 0.0)
+    want = epsilon_greedy(q, eps, np.random.default_rng(9))
+    u_explore, u_pick = np.random.default_rng(9).random((2, 4000))
+    got = GreedyPicker(A).epsilon_greedy(q, eps, u_explore, u_pick)
+    np.testing.assert_array_equal(got, want)
+    assert (u_explore < eps).sum() > 500  # both branches are exercised

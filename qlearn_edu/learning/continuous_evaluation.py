@@ -18,7 +18,7 @@ from .._checks import as_array, as_generator
 from ..continuous.envs import episode_steps
 from ..continuous.system import ContinuousSystem, check_dt
 from ..continuous.timescale import discretized_gamma
-from ..exploration import _greedy, pick_greedy
+from ..exploration import _check_no_nan, _greedy, pick_greedy
 
 __all__ = ["Evaluation", "evaluate", "evaluate_snapshots", "greedy_steps", "snapshot"]
 
@@ -274,8 +274,7 @@ def _fused_greedy_steps(
         for _ in range(steps):
             obs = system.wrap(s)
             q = lead._sum(table, row_offset + lead.features.indices(obs)).reshape(n_lists, n_lanes, A)
-            if np.isnan(q).any():  # as greedy_action
-                raise ValueError(f"q_values contains NaN: {' '.join(repr(q).split())[:80]}")
+            _check_no_nan(q)  # as greedy_action
             u = rng.random(n_lanes)  # greedy_action's one uniform per lane, the same for each list
             a = pick_greedy(q, np.broadcast_to(u, (n_lists, n_lanes))).reshape(-1)
             s_next, r = system.step_actions(s, a, dt, obs)

@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from ..._fast import GreedyPicker, row_max
+from ..._fast import greedy_picker, row_max
 from ...exploration import epsilon_greedy_probs
 from .settings import StepSizes
 
@@ -56,7 +56,7 @@ class Tables:
         if steps.scalar is not None or steps.per_run is not None:
             self._log = np.empty(max(1 << 16, self.runs), dtype=np.int64)  # small: stays in cache
         self._uniforms = np.empty(0)  # reused for the draws of act
-        self.pick = GreedyPicker(self.A)
+        self.pick = greedy_picker(self.A)
         self.terminal_rows_zero = False  # see know_world
 
     def act(self, base: np.ndarray, s: np.ndarray, eps: Any) -> np.ndarray:
@@ -67,21 +67,7 @@ class Tables:
             self._uniforms = np.empty(2 * m)
         u = self.rng.random(out=self._uniforms[: 2 * m])
         u_explore, u_pick = u[:m], u[m:]
-        q = self.rows.take(base + s, axis=0)
-        pick = self.pick
-        if pick.small:  # GreedyPicker's byte tables, inlined: this is the hottest call
-            # An exploring lane picks floor(u_pick * A) of all actions: the greedy rule applied
-            # to the set of every action (the same float product), so its code becomes that set.
-            code = pick.codes(q, row_max(q))
-            np.putmask(code, u_explore < eps, pick.full)
-            k = u_pick * pick.count.take(code)
-            index = pick.times_A.take(code)
-            index += k.astype(np.intp)
-            return pick.kth.take(index)
-        a = pick(q, u_pick)
-        explore = (u_explore < eps).nonzero()[0]  # a few lanes: work on them only
-        a.put(explore, (u_pick.take(explore) * self.A).astype(np.intp))
-        return a
+        return self.pick.epsilon_greedy(self.rows.take(base + s, axis=0), eps, u_explore, u_pick)
 
     def know_world(self, terminal: np.ndarray, start: np.ndarray) -> None:
         """Note whether the max over a terminal state's row is always +0.0.
