@@ -203,13 +203,14 @@ def slippery_reading(episodes: np.ndarray, median_rms: dict[str, np.ndarray]) ->
     end_01 = float(median_rms["constant alpha = 0.1"][-1])
     end_05 = float(median_rms["constant alpha = 0.5"][-1])
     if len(flat) == 2:
-        lines.append(
-            f"Both constant alphas level off (error within 10 % {span}), at {end_01:.3f} (0.1) and {end_05:.3f} (0.5):"
+        floor = (
+            "a noise floor that grows with alpha"
+            if end_05 > end_01
+            else "the larger alpha does not end higher here"
         )
         lines.append(
-            "a noise floor that grows with alpha."
-            if end_05 > end_01
-            else "the larger alpha does not end higher here."
+            f"Both constant alphas level off (error within 10 % {span}), at {end_01:.3f} (0.1) and "
+            f"{end_05:.3f} (0.5): {floor}."
         )
     else:
         moved = ", ".join(

@@ -87,15 +87,30 @@ def greedy_action(q_values: Any, rng: np.random.Generator | int | None) -> Any:
     return int(a) if q.ndim == 1 else a
 
 
-def pick_greedy(q: np.ndarray, u: Any) -> np.ndarray:
+def pick_greedy(q_values: Any, u: Any) -> np.ndarray:
     """Action number ``floor(u |G|)`` of the greedy set ``G`` (in index order) of each row of
-    ``q`` (..., A), for uniforms ``u`` in [0, 1) of the batch shape: a uniform greedy action.
+    ``q_values`` (..., A), for uniforms ``u`` in [0, 1) of the batch shape: a uniform greedy action.
 
     The actions of ``G`` before the chosen one are those whose running count of greedy actions
-    is at most ``k = floor(u |G|)``, so the chosen index is the number of such actions. (A row
-    containing NaN has an empty ``G``; callers check for NaN first.) Batches of a few actions go
-    through byte tables (:class:`~qlearn_edu._fast.GreedyPicker`), which give the same picks.
+    is at most ``k = floor(u |G|)``, so the chosen index is the number of such actions. A row
+    containing NaN (no greedy set) is refused. Batches of a few actions go through byte tables
+    (:class:`~qlearn_edu._fast.GreedyPicker`), which give the same picks.
     """
+    q = np.asarray(q_values, dtype=float)
+    if q.ndim == 0 or q.shape[-1] == 0:
+        raise ValueError(f"q_values must have a last axis of actions, got shape {q.shape}")
+    try:
+        uu = np.broadcast_to(np.asarray(u, dtype=float), q.shape[:-1])
+    except (TypeError, ValueError):
+        raise ValueError(f"u must be uniforms of the batch shape {q.shape[:-1]}, got {u!r}"[:200]) from None
+    if not np.all((uu >= 0) & (uu < 1)):
+        raise ValueError(f"u must be in [0, 1), got values in [{uu.min():g}, {uu.max():g}]")
+    _check_no_nan(q)
+    return _pick_greedy(q, uu)
+
+
+def _pick_greedy(q: np.ndarray, u: Any) -> np.ndarray:
+    """:func:`pick_greedy` on checked arguments (the hot loops' entry: no checks)."""
     A = q.shape[-1]
     if q.ndim == 2 and 0 < A <= 8 and np.shape(u) == q.shape[:1]:  # the common batch: no reshaping
         return greedy_picker(A)(q, u)
@@ -109,7 +124,7 @@ def pick_greedy(q: np.ndarray, u: Any) -> np.ndarray:
 def _greedy(q: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     """:func:`greedy_action`'s kernel: one uniform per state, then :func:`pick_greedy`."""
     _check_no_nan(q)
-    return pick_greedy(q, rng.random(q.shape[:-1]))
+    return _pick_greedy(q, rng.random(q.shape[:-1]))
 
 
 def _check_no_nan(q: np.ndarray) -> None:
@@ -153,7 +168,7 @@ def _epsilon_greedy(q: np.ndarray, eps: Any, rng: np.random.Generator) -> Any:
             return int(u_pick * A)
         G = np.flatnonzero(q == q.max())
         return int(G[int(u_pick * len(G))])
-    return np.where(u_explore < eps, (u_pick * A).astype(np.int64), pick_greedy(q, u_pick))
+    return np.where(u_explore < eps, (u_pick * A).astype(np.int64), _pick_greedy(q, u_pick))
 
 
 def ou_step(x: Any, theta: float, sigma: float, dt: float, rng: np.random.Generator | int | None) -> Any:

@@ -129,3 +129,24 @@ def test_pick_greedy_is_the_kth_greedy_action_at_the_extremes_of_u():
             for row, g in zip(member, got, strict=True):
                 G = np.flatnonzero(row)
                 assert g == G[int(u * G.size)]
+
+
+@pytest.mark.parametrize(
+    "q, u, message",
+    [
+        (np.float64(1.0), 0.5, "q_values must have a last axis"),
+        (np.zeros((3, 2)), np.zeros(4), r"u must be uniforms of the batch shape \(3,\)"),
+        (np.zeros((3, 2)), "half", "u must be uniforms"),
+        (np.zeros((3, 2)), np.array([0.1, 1.0, 0.2]), r"u must be in \[0, 1\), got values in \[0.1, 1\]"),
+        (np.zeros(2), -0.5, r"u must be in \[0, 1\)"),
+        (np.array([[0.0, np.nan]]), 0.5, "q_values contains NaN"),
+    ],
+)
+def test_pick_greedy_refuses_bad_input_by_name(q, u, message):
+    with pytest.raises(ValueError, match=message):
+        pick_greedy(q, u)
+
+
+def test_pick_greedy_takes_lists_and_one_state():
+    assert int(pick_greedy([1.0, 3.0, 3.0], 0.75)) == 2
+    np.testing.assert_array_equal(pick_greedy([[1.0, 1.0], [0.0, 2.0]], [0.6, 0.1]), [1, 1])

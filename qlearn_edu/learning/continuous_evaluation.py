@@ -18,7 +18,7 @@ from .._checks import as_array, as_generator
 from ..continuous.envs import episode_steps
 from ..continuous.system import ContinuousSystem, check_dt
 from ..continuous.timescale import discretized_gamma
-from ..exploration import _check_no_nan, _greedy, pick_greedy
+from ..exploration import _check_no_nan, _greedy, _pick_greedy
 
 __all__ = ["Evaluation", "evaluate", "evaluate_snapshots", "greedy_steps", "snapshot"]
 
@@ -276,7 +276,7 @@ def _fused_greedy_steps(
             q = lead._sum(table, row_offset + lead.features.indices(obs)).reshape(n_lists, n_lanes, A)
             _check_no_nan(q)  # as greedy_action
             u = rng.random(n_lanes)  # greedy_action's one uniform per lane, the same for each list
-            a = pick_greedy(q, np.broadcast_to(u, (n_lists, n_lanes))).reshape(-1)
+            a = _pick_greedy(q, np.broadcast_to(u, (n_lists, n_lanes))).reshape(-1)
             s_next, r = system.step_actions(s, a, dt, obs)
             s, r, all_alive = _end_terminated(system, s, s_next, r, alive, all_alive)
             yield s, r
