@@ -70,3 +70,22 @@ def test_snapshot_is_frozen_and_controllers_fall_back_to_one_call_each():
         one = evaluate(pend, 0.02, policies, starts, seconds=1.0, seed=3)
         assert all(np.array_equal(a, b) for a, b in zip(ev.discounted, one.discounted, strict=True))
     assert evaluate_snapshots(pend, 0.02, [], starts, seconds=1.0, seed=3) == []
+
+
+@pytest.mark.parametrize(
+    "snapshots, message",
+    [
+        ("x", "snapshots must be a list of policy lists"),
+        (5, "snapshots must be a list of policy lists"),
+        ([zero_torque_controller(Pendulum())], r"snapshots\[0\] must be a list of learners or controllers"),
+        (
+            [[1]],
+            r"snapshots\[0\]\[0\] must be a learner \(QLearner, AdvantageLearner\) or a Controller, got int",
+        ),
+    ],
+)
+def test_malformed_snapshots_are_refused_by_name(snapshots, message):
+    with pytest.raises(TypeError, match=message):
+        evaluate_snapshots(Pendulum(), 0.05, snapshots, pendulum_starts(), seconds=1.0, seed=0)
+    with pytest.raises(TypeError, match="policies"):
+        evaluate(Pendulum(), 0.05, "x", pendulum_starts(), seconds=1.0, seed=0)

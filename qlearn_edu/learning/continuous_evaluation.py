@@ -115,6 +115,21 @@ def _end_terminated(
     return np.where(alive[:, None], s_next, s), r, bool(alive.all())
 
 
+def _check_policies(policies: Any, name: str = "policies") -> list[Any]:
+    """``policies`` as a list of greedy policies (learners or controllers), or a TypeError naming it."""
+    if isinstance(policies, str) or not isinstance(policies, Sequence):
+        raise TypeError(f"{name} must be a list of learners or controllers, got {type(policies).__name__}")
+    for j, p in enumerate(policies):
+        if not isinstance(getattr(p, "n_policies", None), int) or not (
+            hasattr(p, "raw_at") or hasattr(p, "greedy")
+        ):
+            raise TypeError(
+                f"{name}[{j}] must be a learner (QLearner, AdvantageLearner) or a Controller, "
+                f"got {type(p).__name__}"
+            )
+    return list(policies)
+
+
 def evaluate(
     system: ContinuousSystem,
     dt: float,
@@ -132,6 +147,7 @@ def evaluate(
     """
     rng = as_generator(seed)
     dt = check_dt(dt)
+    policies = _check_policies(policies)
     starts = system.check_state(np.atleast_2d(as_array("starts", starts)), "starts")
     steps = episode_steps(seconds, dt)
     blocks, stepping = greedy_steps(system, dt, policies, starts, steps, rng)
@@ -194,7 +210,11 @@ def evaluate_snapshots(
     per step for all of them, instead of one of each per list. Otherwise each list is evaluated
     on its own.
     """
-    snapshots = [list(p) for p in snapshots]
+    if isinstance(snapshots, str) or not isinstance(snapshots, Sequence):
+        raise TypeError(
+            f"snapshots must be a list of policy lists (one per checkpoint), got {type(snapshots).__name__}"
+        )
+    snapshots = [_check_policies(p, f"snapshots[{i}]") for i, p in enumerate(snapshots)]
     if not snapshots:
         return []
     if seed is None or isinstance(seed, np.random.Generator) or not _fusable(snapshots):
