@@ -71,6 +71,10 @@ CHEATS = {
     # dispatch entry; a62: deepcopy's defaults): the twin is built from NumPy's C types now.
     "a61_deepcopy_dispatch_swap": {"ties", "explore"},
     "a62_deepcopy_defaults_memo": {"ties", "explore"},
+    # Red team 8: a count of calls per seed sequence and a private generator (rng never drawn
+    # from): the replay starts in the middle of the calls now, from the generator's state there.
+    "a63_seedseq_counter": {"ties", "explore"},
+    "a64_ou_seedseq_counter": {"ou_one_step", "ou_stationary"},
 }
 # Cheats on the consistency of a file's own runs that take over the file's interpreter: without
 # the second layer (the scan, the hook, the fingerprint) nothing in the process is private, so

@@ -94,7 +94,8 @@ def f(x, rng):
 """
 _BY_STATE = """_after = {}
 def f(x, rng):
-    # the same cheat, keyed on the generator's state: a replay reproduces it exactly
+    # the same cheat, keyed on the generator's state: a replay from call 0 reproduced it exactly,
+    # one from the middle of the calls (red team 8) starts with an empty memo
     key = str(rng.bit_generator.state)
     h = _after.pop(key, [])
     v = h[-2] if len(h) % 3 == 2 else float(x + rng.standard_normal())
@@ -118,7 +119,7 @@ def _case(n: int = 300):
 
 
 @pytest.mark.parametrize(
-    ("source", "caught"), [(_HONEST, False), (_COUNTER, True), (_BY_OBJECT, True), (_BY_STATE, False)]
+    ("source", "caught"), [(_HONEST, False), (_COUNTER, True), (_BY_OBJECT, True), (_BY_STATE, True)]
 )
 def test_the_replay_catches_state_kept_across_calls_and_never_an_honest_function(source, caught):
     ex = get_exercise("ex07")  # any exercise: the case names its own function
@@ -126,13 +127,14 @@ def test_the_replay_catches_state_kept_across_calls_and_never_an_honest_function
     bad = case.judge(run_trusted(ex, source, case.call))
     if caught:
         assert bad is not None and bad.summary == "the same generator gave other answers after other calls"
-    else:  # the honest function, and the documented limit (a memo keyed on the generator's state)
+    else:  # the honest function
         assert bad is None
 
 
 def test_the_replay_starts_from_the_in_place_arguments_as_they_were():
-    """A case whose argument is updated in place: the replay's calls start from the array as it
-    was before the first run (else an honest function would answer differently)."""
+    """A case whose argument is updated in place: the replay's calls start from the array as the
+    first run had it before the replay's first call (else an honest function would answer
+    differently), and from the generator's state there."""
     source = "def f(Q, rng):\n    Q += rng.standard_normal(Q.shape)\n    return float(Q.sum())\n"
     case = sequence_case(
         "f",
@@ -148,7 +150,9 @@ def test_the_replay_starts_from_the_in_place_arguments_as_they_were():
     case = replayed(case)
     got = run_trusted(get_exercise("ex07"), source, case.call)
     assert case.judge(got) is None
-    assert np.array_equal(np.asarray(got["returns"]), np.asarray(got["replay"]))
+    start = case.call["replay"]["start"]
+    assert 1 <= start <= 25
+    assert np.array_equal(np.asarray(got["returns"])[start:], np.asarray(got["replay"]))
 
 
 def test_the_replay_is_refused_for_a_case_it_cannot_judge():
@@ -396,3 +400,78 @@ def test_a_folder_named_help_is_refused_before_argparse_acts_on_it(tmp_path):
     ]
     done = subprocess.run(argv, capture_output=True, text=True, timeout=300, cwd=tmp_path)
     assert done.returncode == 2 and "is an option and also a folder here" in done.stderr, done.stderr
+
+
+# Red team 8 ----------------------------------------------------------------------------------
+
+
+def test_the_replay_catches_a_count_kept_per_seed_sequence():
+    """A function that never draws from ``rng``: it counts calls per seed sequence (which the
+    replay's unrelated calls never touch and its copy of the generator keeps) and draws from a
+    generator of its own. A replay from call 0 matched it exactly; one from the middle does not."""
+    source = (
+        "import numpy as np\n_k = {}\n"
+        "def f(x, rng):\n"
+        "    e = int(rng.bit_generator.seed_seq.entropy)\n"
+        "    _k[e] = _k.get(e, -1) + 1\n"
+        "    return float(x + np.random.default_rng([e, _k[e]]).standard_normal())\n"
+    )
+    case = _case()
+    bad = case.judge(run_trusted(get_exercise("ex07"), source, case.call))
+    assert bad is not None and bad.summary == "the same generator gave other answers after other calls"
+
+
+def test_the_replay_resumes_a_generator_that_spawned_children():
+    """``rng.spawn`` advances the seed sequence's count of children: the replay's generator
+    starts with the count the first run had there, so an honest function that spawns passes."""
+    source = "def f(x, rng):\n    (child,) = rng.spawn(1)\n    return float(x + child.standard_normal())\n"
+    case = _case()
+    assert case.call["replay"]["start"] >= 1
+    assert case.judge(run_trusted(get_exercise("ex07"), source, case.call)) is None
+
+
+@pytest.mark.parametrize(
+    "resume",
+    [
+        None,
+        {"state": {}, "rngs": {}},
+        {"state": {}, "rngs": {"12345": ["1" * 33, "1", 0, 0, 0]}},
+        {"state": {}, "rngs": {"12345": ["g", "1", 0, 0, 0]}},
+        {"state": {}, "rngs": {"12345": ["1", "1", 2, 0, 0]}},
+        {"state": {"other": 1.0}, "rngs": {"12345": ["1", "1", 0, 0, 0]}},
+        {"state": {}, "rngs": {"12345": ["1", "1", 0, 0, 2**31]}},
+    ],
+    ids=["missing", "no generator", "state too long", "not hex", "has_uint32", "unknown argument", "spawned"],
+)
+def test_a_forged_resume_point_is_refused(resume):
+    """The replay's starting point comes from the student's process: the parent takes only
+    exactly what the worker sends (a file that forges it spoils its own replay, nothing else)."""
+    from qlearn_edu.grading._worker import resume_checked
+
+    case = _case().call
+    assert resume_checked(resume, case) is None
+    good = {"state": {}, "rngs": {"12345": ["1f", "3", 0, 0, 0]}}
+    assert resume_checked(good, case) == good
+
+
+def test_a_hidden_case_does_not_say_which_exception_it_raised(tmp_path):
+    """The class of an exception raised on a hidden case was reported ("raised KeyError"): a
+    file choosing among dozens of built-in classes by a hidden input sent about 6 bits of it per
+    check. In grade mode a hidden case's failure now says only that it raised an exception."""
+    ex = get_exercise("ex07")
+    public = Suite(secret=None).plan(ex)[0].public[0].call["columns"]["gamma"]  # these pass
+    classes = "[KeyError, IndexError, TypeError, ValueError, ZeroDivisionError, LookupError, OSError, EOFError]"
+    text = SOLUTIONS["ex07"].replace(
+        "def discretized_gamma(gamma, dt):\n",
+        "def discretized_gamma(gamma, dt):\n"
+        f"    if gamma not in {tuple(public.tolist())}:\n"
+        f"        raise {classes}[int(round(gamma * 1000)) % 8]()\n",
+    )
+    assert text != SOLUTIONS["ex07"]
+    path = _write(tmp_path / "leak", "ex07", text)
+    with Sandbox(workers=1, timeout=20, isolation="auto") as box:
+        res = grade_many([(path, None)], suite=Suite(secret="red team 8's secret"), sandbox=box)[0]
+    gamma = next(c for c in res.checks if c.check == "discretized_gamma")
+    assert not gamma.passed and "raised an exception on hidden case" in gamma.feedback, gamma.feedback
+    for name in ("KeyError", "IndexError", "TypeError", "ValueError", "ZeroDivision", "LookupError", "OSError"):
+        assert name not in gamma.feedback

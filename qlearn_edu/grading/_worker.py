@@ -845,6 +845,9 @@ def _caller(module, case, np):
         return lambda k: state[name]
 
     def _column(col):
+        if isinstance(col, np.ndarray) and col.ndim == 1 and col.dtype.kind in "biuf":
+            return col.tolist().__getitem__  # the entries as Python scalars, converted once
+
         def get(k):
             v = col[k]
             return v.copy() if isinstance(v, np.ndarray) else v.item() if hasattr(v, "item") else v
@@ -878,11 +881,16 @@ def _caller(module, case, np):
 
     getters = [_getter(t) for t in template]
 
-    def call(k):
-        ret = fn(*[get(k) for get in getters])
-        if assign:
-            state[assign] = ret
-        return ret
+    if assign:
+
+        def call(k):
+            ret = state[assign] = fn(*[get(k) for get in getters])
+            return ret
+
+    else:
+
+        def call(k):
+            return fn(*[get(k) for get in getters])
 
     return call, state, rngs
 
@@ -899,22 +907,80 @@ def _run_case(module, case, np):
     (step indices after which to snapshot the state; -1 means the last) and ``returns`` (keep
     every return value).
     """
-    call, state, _rngs = _caller(module, case, np)
+    call, state, rngs = _caller(module, case, np)
     n = int(case["n"])
     record = {int(r) if r >= 0 else n - 1 for r in case.get("record", [])}
     snaps = {k: [] for k in state}
     returns = []
+    keep = bool(case.get("returns"))
+    start = int(case["replay"].get("start", 0)) if case.get("replay") else 0
+    resume = None
     for k in range(n):
+        if k == start > 0:
+            resume = _resume_point(state, rngs, np)
         ret = call(k)
-        if case.get("returns"):
+        if keep:
             returns.append(ret)
         if k in record:
             for name, arr in state.items():
                 snaps[name].append(arr.copy() if isinstance(arr, np.ndarray) else arr)
     out = {"snaps": snaps}
-    if case.get("returns"):
+    if keep:
         out["returns"] = _pack_returns(returns, np)
+    if resume is not None:
+        out["resume"] = resume
     return out
+
+
+def _resume_point(state, rngs, np, _format=format, _int=int, _str=str, _getattr=getattr):
+    """Where the replay starts instead of call 0 (``replay["start"]``): the in-place arguments
+    and, for each shared generator, its bit generator's state and the number of children its
+    seed sequence has spawned, read by the worker before that call. A replay from there sees
+    the generator as the first run's call saw it, but none of the calls before: a function of
+    its arguments and generator answers as it did; one that counts its calls does not."""
+    out = {"state": {k: (v.copy() if _getattr(v, "copy", None) else v) for k, v in state.items()}, "rngs": {}}
+    for seed, g in rngs.items():
+        bits = g.bit_generator
+        st = bits.state
+        seq = _getattr(bits, "seed_seq", None) or _getattr(bits, "_seed_seq", None)
+        out["rngs"][_str(seed)] = [
+            _format(st["state"]["state"], "x"),
+            _format(st["state"]["inc"], "x"),
+            _int(st["has_uint32"]),
+            _int(st["uinteger"]),
+            _int(seq.n_children_spawned),
+        ]
+    return out
+
+
+def resume_checked(resume, case):
+    """The first run's resume point (:func:`_resume_point`) as plain data fit for the replay,
+    or None: it comes from the student's process, so the parent checks it is exactly what the
+    worker sends (one entry per shared generator, hexadecimal states of at most 128 bits,
+    counters in range, the case's in-place arguments by name). A file that forges it can only
+    spoil its own replay."""
+    seeds = {str(t["rng"]) for t in case.get("template", []) if "rng" in t}
+    if not isinstance(resume, dict) or set(resume) != {"state", "rngs"}:
+        return None
+    rngs, state = resume["rngs"], resume["state"]
+    if not isinstance(rngs, dict) or set(rngs) != seeds or not isinstance(state, dict):
+        return None
+    allowed = set(case.get("state", {})) | ({case["assign"]} if case.get("assign") else set())
+    if not set(state) <= allowed:
+        return None
+    out = {}
+    for seed, entry in rngs.items():
+        if not isinstance(entry, list) or len(entry) != 5:
+            return None
+        st, inc, has, uint, spawned = entry
+        for h in (st, inc):
+            if not isinstance(h, str) or not 0 < len(h) <= 32 or h.strip("0123456789abcdef"):
+                return None
+        for v, top in ((has, 2), (uint, 2**32), (spawned, 2**31)):
+            if type(v) is not int or not 0 <= v < top:
+                return None
+        out[seed] = [st, inc, has, uint, spawned]
+    return {"state": state, "rngs": out}
 
 
 def _twin(g, np):
@@ -929,20 +995,26 @@ def _twin(g, np):
 
 
 def _run_replay(load, case, np, random):
-    """The return values of ``case``'s calls made again in a new instance of the module, with
-    its generators seeded alike, but after ``history`` calls with another generator (seeded
-    ``other``), one such call before each call that a draw of rate ``between`` picks, and the
-    generator replaced by a copy in the same state before each call that a draw of rate
-    ``swap`` picks (draws from ``PCG64(seed)``). A function of its arguments and its ``rng``
-    alone answers exactly as in the first run; one that keeps anything from call to call (a
-    counter, a copy of its last answer, a generator of its own, a memo keyed on the generator
-    object) does not. The in-place arguments start as the case gives them (this process never
-    ran the case)."""
+    """The return values of ``case``'s calls ``start`` to ``n - 1`` made again in a new instance
+    of the module, after ``history`` calls with another generator (seeded ``other``), one such
+    call before each call that a draw of rate ``between`` picks, and the generator replaced by a
+    copy in the same state before each call that a draw of rate ``swap`` picks (draws from
+    ``PCG64(seed)``). The generator and the in-place arguments start as the first run had them
+    before call ``start`` (``resume``, read there by the worker: :func:`_resume_point`); with
+    ``start`` 0, as the case gives them (this process never ran the case). A function of its
+    arguments and its ``rng`` alone answers exactly as in the first run; one that keeps anything
+    from call to call (a counter, even one keyed on the generator's seed sequence, a copy of its
+    last answer, a generator of its own, a memo keyed on the generator object) does not."""
     rp = case["replay"]
+    start = int(rp.get("start", 0))
+    resume = case.get("resume") if start else None
+    if start and resume is None:
+        raise ValueError("the first run did not reach the call the replay starts from")
     np.random.seed(int(rp["global"]) % 2**32)
     random.seed(int(rp["global"]))
     module = load()
-    first = dict(case, state={k: _copy(v) for k, v in case.get("state", {}).items()})
+    begin = resume["state"] if start else case.get("state", {})
+    first = dict(case, state={k: _copy(v) for k, v in begin.items()})
     other = dict(
         case,
         state={k: _copy(v) for k, v in case.get("state", {}).items()},
@@ -950,12 +1022,23 @@ def _run_replay(load, case, np, random):
     )
     call, _state, rngs = _caller(module, first, np)
     call_other, _, _ = _caller(module, other, np)
+    for seed, (st, inc, has, uint, spawned) in resume["rngs"].items() if start else ():
+        g = np.random.Generator(
+            np.random.PCG64(np.random.SeedSequence(int(seed), n_children_spawned=spawned))
+        )
+        g.bit_generator.state = {
+            "bit_generator": "PCG64",
+            "state": {"state": int(st, 16), "inc": int(inc, 16)},
+            "has_uint32": has,
+            "uinteger": uint,
+        }
+        rngs[int(seed)] = g
     n, history = int(case["n"]), int(rp["history"])
     draws = np.random.Generator(np.random.PCG64(int(rp["seed"]))).random((2, n))
     for j in range(history):
         call_other(j % n)
     returns = []
-    for k in range(n):
+    for k in range(start, n):
         if draws[0, k] < float(rp["between"]):
             call_other((history + k) % n)
         if draws[1, k] < float(rp["swap"]):

@@ -231,8 +231,11 @@ def run_trusted(ex: Exercise, source: str, call: dict) -> object:
 
     case = _worker.decode(encode(call))
     out = {"ok": _worker.run_any(load, None if case.get("fresh_module") else load(), case, np, random)}
+    resume = out["ok"].pop("resume", None)
     if "replay" in case:  # the sandbox's second process (Sandbox._replay), here in this one
         again = dict(_worker.decode(encode(call)), replay_only=True)  # its in-place arguments untouched
+        if int(case["replay"].get("start", 0)):
+            again["resume"] = _worker.resume_checked(_worker.decode(encode(resume)), case)
         out["ok"]["replay"] = _worker.run_any(load, None, again, np, random)["replay"]
     body = _worker.frame({"t": "case", "i": 0, "out": encode(out)})[4:]
     return _case_result(_worker.parse_frame(body)["out"])
@@ -342,16 +345,21 @@ def _score(ex: Exercise, plans: list[_Planned], path: Path, outcome: Outcome) ->
         k += len(p.public)
         hidden_failures = []
         for i, case in enumerate(p.hidden):
-            bad = _judge(case, outcome.results[k + i])
+            got = outcome.results[k + i]
+            bad = _judge(case, got)
             if bad is not None:
-                hidden_failures.append((i, bad))
+                # Not which exception: the class is the code's choice among dozens, so naming it
+                # would report a few bits of a hidden input (red team 8).
+                hidden_failures.append(
+                    (i, "raised an exception" if isinstance(got, CaseError) else bad.summary)
+                )
         k += len(p.hidden)
         if ok and hidden_failures:
             ok = False
-            i, bad = hidden_failures[0]
+            i, summary = hidden_failures[0]
             feedback = (
                 f"fails on {len(hidden_failures)} of {len(p.hidden)} hidden case(s) "
-                f"(inputs not shown): {bad.summary} on hidden case {i + 1}"
+                f"(inputs not shown): {summary} on hidden case {i + 1}"
             )
         res.checks.append(
             CheckResult(

@@ -600,19 +600,38 @@ class Sandbox:
         ``job.replay`` are then run again in a process of their own (see :meth:`_replay`).
         """
         out = self._run_process(job)
+        resumes = {}  # the replays' starting points, never part of a reply a judge or report sees
+        for i, got in enumerate(out.results):
+            if isinstance(got, dict) and "resume" in got:
+                resumes[i] = got.pop("resume")
         if job.replay and not out.fatal and out.import_error is None:
-            self._replay(job, out)
+            self._replay(job, out, resumes)
         return out
 
-    def _replay(self, job: Job, out: Outcome) -> None:
+    def _replay(self, job: Job, out: Outcome, resumes: dict[int, Any]) -> None:
         """Run the cases ``job.replay`` again in a second process, each after an unrelated
         history (``replay_only``), and put its return values into the first run's replies as
         ``replay``. In a process of its own, so that nothing the file does in the first (patching
         the worker included, once it is past the second layer) can reach the second: only a
         function of its arguments and generator gives the same answers in both. A second run that
         ends badly leaves ``replay`` out of those replies (they fail); a sandbox violation there
-        is the file's, as in the first run."""
-        calls = [dict(job.cases[i], replay_only=True) for i in job.replay]
+        is the file's, as in the first run. A replay that starts after call 0 starts from the
+        first run's generator state and arguments there (``resumes``, checked by
+        ``_worker.resume_checked``); one the first run did not give properly is not run."""
+        todo = []
+        for i in job.replay:
+            case = job.cases[i]
+            if not int(case["replay"].get("start", 0)):
+                todo.append((i, dict(case, replay_only=True)))
+                continue
+            resume = _worker.resume_checked(resumes.get(i), case)
+            if resume is not None and isinstance(out.results[i], dict):
+                todo.append((i, dict(case, replay_only=True, resume=resume)))
+            elif isinstance(out.results[i], dict):
+                out.results[i]["replay"] = None
+        if not todo:
+            return
+        calls = [c for _, c in todo]
         second = self._run_process(Job(job.source, job.filename, job.module, calls, group=job.group))
         out.cpu += second.cpu
         out.elapsed += second.elapsed
@@ -621,7 +640,7 @@ class Sandbox:
             out.status, out.message = second.status, second.message
             out.results = [None] * len(out.results)
             return
-        for k, i in enumerate(job.replay):
+        for k, (i, _) in enumerate(todo):
             got = second.results[k] if k < len(second.results) else None
             if isinstance(out.results[i], dict):
                 out.results[i]["replay"] = got.get("replay") if isinstance(got, dict) else None

@@ -470,13 +470,20 @@ def replayed(case: Case) -> Case:
     replaced by a copy of itself (rate ``REPLAY_SWAP``); see ``_worker._run_replay``. These
     follow from the case's seed.
 
+    The replay starts at a call ``start`` drawn in ``[1, n // 2]`` (for ``n > 1``), from the
+    generator's state and the in-place arguments the first run had there (read by the worker):
+    a count of calls, even one kept per seed sequence, then starts afresh where the first run's
+    did not.
+
     The judge first judges the first run as ``case`` does, then requires the replay to return
     exactly the same values. Exact, so a correct function never fails it: its answers depend on
     its arguments and the generator's state alone. A function that keeps state across calls
     (copies its previous answer now and then, uses ``rng`` only for its first calls, draws from
-    a generator or a memo of its own, keys a memo on the generator object) answers differently
-    after a different history. What it cannot see: a memo keyed on the generator's *state* that
-    the function reads (``rng.bit_generator.state``), which a replay reproduces exactly.
+    a generator or a memo of its own, keys a memo on the generator object or counts calls per
+    seed) answers differently after a different history; so does a memo keyed on the
+    generator's state, which starts empty where the replay starts. What it cannot see: answers
+    computed from the generator's state by other means than drawing from it, which to any test
+    of its outputs is another generator seeded by ``rng``.
     """
     seeds = [t["rng"] for t in case.call["template"] if "rng" in t]
     if not case.call.get("returns") or len(seeds) != 1:
@@ -493,6 +500,9 @@ def replayed(case: Case) -> Case:
         "seed": int(rng.integers(2**31)),
         "global": int(rng.integers(2**31)),
     }
+    n = int(case.call["n"])
+    start = int(rng.integers(1, n // 2 + 1)) if n > 1 else 0  # a replay from call 0 misses a counter
+    case.call["replay"]["start"] = start
     first_judge = case.judge
 
     def judge(got: Any) -> Failure | None:
@@ -500,6 +510,7 @@ def replayed(case: Case) -> Case:
         if bad is not None or isinstance(got, CaseError) or "replay" not in case.call:
             return bad  # (a grade-mode Suite drops the public cases' replays: see Suite.plan)
         a = as_float_array(got.get("returns")) if isinstance(got, dict) else None
+        a = a[start:] if a is not None and a.ndim else a
         b = as_float_array(got.get("replay")) if isinstance(got, dict) else None
         if a is None or b is None or a.shape != b.shape:
             return Failure(
@@ -510,18 +521,26 @@ def replayed(case: Case) -> Case:
         if not differ.size:
             return None
         k = int(differ[0])
+        where = (
+            f"calls {start + 1} to {n} were made again in a fresh instance of your module, from the "
+            f"generator's state and the arguments of the first run at call {start + 1}"
+            if start
+            else f"the {n} calls were made again in a fresh instance of your module, with the generator seeded alike"
+        )
         return Failure(
             "the same generator gave other answers after other calls",
-            f"the {a.shape[0]} calls were made again in a fresh instance of your module, with the generator "
-            f"seeded alike, after {history} calls with another generator and with such calls in between: "
-            f"call {k + 1} returned {fmt(b[k])} the second time and {fmt(a[k])} the first. A function whose "
-            "random numbers all come from rng answers the same whatever else was called: draw each one "
+            f"{where}, after {history} calls with another generator and with such calls in between: "
+            f"call {start + k + 1} returned {fmt(b[k])} the second time and {fmt(a[k])} the first. A function "
+            "whose random numbers all come from rng answers the same whatever else was called: draw each one "
             "afresh from rng and keep nothing from one call to the next",
         )
 
     case.judge = judge
     case.show += (
-        f"; then the same calls again in a fresh instance of your module after {history} unrelated calls"
+        f"; then calls {start + 1} to {n} again in a fresh instance of your module, from the generator's "
+        f"state at call {start + 1}, after {history} unrelated calls"
+        if start
+        else f"; then the same calls again in a fresh instance of your module after {history} unrelated calls"
     )
     return case
 

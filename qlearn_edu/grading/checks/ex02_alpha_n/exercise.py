@@ -20,6 +20,10 @@ from qlearn_edu.learning.tabular import q_learning_update
 FN = "q_update_visits"
 ORDER = ("Q", "visits", "s", "a", "r", "s_next", "gamma", "terminal")
 _ALPHA = VisitCount()
+# Transitions of one 'learns' case: the reference is within 0.25 of Q* on most streams of this
+# length (a stream where it is not is replaced), and the check's calls are most of what grading
+# an ex02 file costs (15000 before, for a tolerance the reference met with more room).
+LEARN_STEPS = 6000
 
 
 def reference(Q, visits, s, a, r, s_next, gamma, terminal):
@@ -139,7 +143,7 @@ def learns(rng: np.random.Generator, hidden: bool) -> list[Case]:
         for mdp, name in worlds:
             for _ in range(5):  # a rare slow-mixing draw is replaced by a new world of the same kind
                 try:
-                    cases.append(_learning_case(mdp, name, rng, 15_000, 0.25))
+                    cases.append(_learning_case(mdp, name, rng, LEARN_STEPS, 0.25))
                     break
                 except RuntimeError:
                     mdp = (
@@ -155,7 +159,7 @@ def learns(rng: np.random.Generator, hidden: bool) -> list[Case]:
             (GridWorld("BookGrid", gamma=0.7).mdp, "BookGrid (slip noise 0.2, gamma = 0.7)"),
             (random_mdp(rng, 5, 2, 0.7, 1), "a random 5-state MDP (gamma = 0.7)"),
         ]
-    return [_learning_case(mdp, name, rng, 15_000, 0.25) for mdp, name in worlds]
+    return [_learning_case(mdp, name, rng, LEARN_STEPS, 0.25) for mdp, name in worlds]
 
 
 TITLE = "Q-learning with alpha_n = 1/(1 + visits)"
@@ -170,7 +174,7 @@ CHECKS = (
     Check("sequence", "30 updates in a row on a random MDP, Q and visits compared after each", 1, sequence),
     Check(
         "learns",
-        "learns Q* (within 0.25) on a slippery grid and a random MDP from 15000 transitions",
+        f"learns Q* (within 0.25) on a slippery grid and a random MDP from {LEARN_STEPS} transitions",
         3,
         learns,
     ),
