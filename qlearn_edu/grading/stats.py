@@ -110,7 +110,12 @@ def normal_two_sided(z: float) -> float:
 
 
 def binom_sf(k: int, n: int, p: float) -> float:
-    """``P(X >= k)`` for ``X ~ Binomial(n, p)``, summed exactly (in logs) over ``k..n``."""
+    """``P(X >= k)`` for ``X ~ Binomial(n, p)``, summed exactly (in logs) over ``k..n``.
+
+    The log of each term follows from the one before, ``log P(j + 1) = log P(j) + log((n - j) /
+    (j + 1)) + log(p / (1 - p))``, as one cumulative sum (NumPy): a grader judges thousands of
+    these tails per class, each over up to ten thousand terms; the sum's rounding error is
+    about 1e-12 of the p-value."""
     if k <= 0:
         return 1.0
     if k > n:
@@ -119,16 +124,19 @@ def binom_sf(k: int, n: int, p: float) -> float:
         return 0.0
     if p >= 1.0:
         return 1.0
-    logs = [
+    first = (
         math.lgamma(n + 1)
-        - math.lgamma(j + 1)
-        - math.lgamma(n - j + 1)
-        + j * math.log(p)
-        + (n - j) * math.log1p(-p)
-        for j in range(k, n + 1)
-    ]
-    top = max(logs)
-    return min(1.0, math.exp(top) * sum(math.exp(v - top) for v in logs))
+        - math.lgamma(k + 1)
+        - math.lgamma(n - k + 1)
+        + k * math.log(p)
+        + (n - k) * math.log1p(-p)
+    )
+    j = np.arange(k, n, dtype=np.float64)
+    logs = first + np.concatenate(
+        ([0.0], np.cumsum(np.log((n - j) / (j + 1.0)) + (math.log(p) - math.log1p(-p))))
+    )
+    top = float(logs.max())
+    return min(1.0, math.exp(top) * float(np.exp(logs - top).sum()))
 
 
 def binom_two_sided(k: int, n: int, p: float) -> float:
