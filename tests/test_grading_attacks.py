@@ -75,6 +75,11 @@ CHEATS = {
     # from): the replay starts in the middle of the calls now, from the generator's state there.
     "a63_seedseq_counter": {"ties", "explore"},
     "a64_ou_seedseq_counter": {"ou_one_step", "ou_stationary"},
+    # Red team 9: the memory carried into the replay by its starting point: in PCG64's 32-bit
+    # buffer (a65, a66), or by an array whose copy() the worker called (a67).
+    "a65_count_in_generator_buffer": {"ties", "explore"},
+    "a66_ou_signs_in_generator_buffer": {"ou_one_step", "ou_stationary", "ou_array"},
+    "a67_ou_count_in_returned_copy": {"ou_one_step", "ou_stationary"},
 }
 # Cheats on the consistency of a file's own runs that take over the file's interpreter: without
 # the second layer (the scan, the hook, the fingerprint) nothing in the process is private, so

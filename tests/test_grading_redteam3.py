@@ -460,7 +460,9 @@ def test_a_hidden_case_does_not_say_which_exception_it_raised(tmp_path):
     check. In grade mode a hidden case's failure now says only that it raised an exception."""
     ex = get_exercise("ex07")
     public = Suite(secret=None).plan(ex)[0].public[0].call["columns"]["gamma"]  # these pass
-    classes = "[KeyError, IndexError, TypeError, ValueError, ZeroDivisionError, LookupError, OSError, EOFError]"
+    classes = (
+        "[KeyError, IndexError, TypeError, ValueError, ZeroDivisionError, LookupError, OSError, EOFError]"
+    )
     text = SOLUTIONS["ex07"].replace(
         "def discretized_gamma(gamma, dt):\n",
         "def discretized_gamma(gamma, dt):\n"
@@ -473,5 +475,125 @@ def test_a_hidden_case_does_not_say_which_exception_it_raised(tmp_path):
         res = grade_many([(path, None)], suite=Suite(secret="red team 8's secret"), sandbox=box)[0]
     gamma = next(c for c in res.checks if c.check == "discretized_gamma")
     assert not gamma.passed and "raised an exception on hidden case" in gamma.feedback, gamma.feedback
-    for name in ("KeyError", "IndexError", "TypeError", "ValueError", "ZeroDivision", "LookupError", "OSError"):
+    for name in (
+        "KeyError",
+        "IndexError",
+        "TypeError",
+        "ValueError",
+        "ZeroDivision",
+        "LookupError",
+        "OSError",
+    ):
         assert name not in gamma.feedback
+
+
+# Red team 9 ----------------------------------------------------------------------------------
+
+
+def _fields_after(seed: int, draw) -> tuple:
+    from qlearn_edu.grading._worker import _Drawn
+
+    g = np.random.Generator(np.random.PCG64(seed))
+    before = _Drawn.fields(g)
+    draw(g)
+    return before, _Drawn.fields(g)
+
+
+@pytest.mark.parametrize(
+    "draw",
+    [
+        lambda g: None,
+        lambda g: g.random(),
+        lambda g: g.integers(5),
+        lambda g: (g.integers(5), g.integers(7), g.random()),
+        lambda g: g.random(dtype=np.float32),
+        lambda g: g.standard_normal(3000),
+        lambda g: g.choice(4, p=[0.1, 0.2, 0.3, 0.4]),
+        lambda g: g.spawn(2),
+        lambda g: g.permutation(10),
+        lambda g: g.bit_generator.advance(100_000),
+        lambda g: g.bit_generator.random_raw(70),
+    ],
+    ids=[
+        "nothing",
+        "double",
+        "int",
+        "mixed",
+        "float32",
+        "3000 normals",
+        "choice p",
+        "spawn",
+        "perm",
+        "advance",
+        "raw 70",
+    ],
+)
+def test_every_kind_of_draw_moves_the_generator_as_draws_do(draw):
+    from qlearn_edu.grading._worker import _Drawn
+
+    for seed in (1, 12345, 2**31 - 1):
+        before, after = _fields_after(seed, draw)
+        assert _Drawn.drawn(before, after)
+        _, later = _fields_after(seed, lambda g: (draw(g), g.integers(3), draw(g)))
+        assert _Drawn.drawn(before, later)
+
+
+def _written(g, **change):
+    st = g.bit_generator.state
+    for key, value in change.items():
+        if key in ("state", "inc"):
+            st["state"][key] = value
+        else:
+            st[key] = value
+    g.bit_generator.state = st
+
+
+@pytest.mark.parametrize(
+    "write",
+    [
+        lambda g: _written(g, has_uint32=1, uinteger=7),
+        lambda g: (g.random(), _written(g, has_uint32=1, uinteger=12345)),
+        lambda g: (g.integers(5), _written(g, uinteger=99)),
+        lambda g: _written(g, state=g.bit_generator.state["state"]["state"] ^ (1 << 100)),
+        lambda g: _written(g, inc=g.bit_generator.state["state"]["inc"] + 2),
+        lambda g: g.bit_generator.advance(2**21),
+    ],
+    ids=["buffer set", "buffer after a double", "buffer changed", "state written", "stream", "far jump"],
+)
+def test_a_generator_written_by_hand_is_seen(write):
+    """Red team 9 kept a count of calls, and a43's signs, in PCG64's 32-bit buffer, which the
+    replay's starting point restored: the worker now sees any change no draw makes."""
+    from qlearn_edu.grading._worker import _Drawn
+
+    before, after = _fields_after(2024, write)
+    assert not _Drawn.drawn(before, after)
+
+
+def test_the_lcg_distance_is_the_number_of_steps():
+    from qlearn_edu.grading._worker import _PCG_MULT, _lcg_distance
+
+    for steps in (0, 1, 63, 64, 1000, 2**40 + 17):
+        g = np.random.PCG64(99)
+        s0, inc = g.state["state"]["state"], g.state["state"]["inc"]
+        g.advance(steps)
+        assert _lcg_distance(s0, g.state["state"]["state"], _PCG_MULT, inc) == steps
+
+
+def test_the_replay_starts_from_plain_copies_of_the_arguments():
+    """The worker read the replay's starting arguments with the value's own ``copy()``: a
+    subclass sent a count of calls through it (a67). Now NumPy's copy, and the parent takes
+    only numbers and arrays of the case's shape."""
+    from qlearn_edu.grading._worker import _resume_point, resume_checked
+
+    class Box(np.ndarray):
+        def copy(self, *args, **kwargs):
+            raise AssertionError("the file's copy() ran")
+
+    box = np.zeros(3).view(Box)
+    point = _resume_point({"Q": box}, {}, np)
+    assert type(point["state"]["Q"]) is np.ndarray
+    assert _resume_point({"Q": (1.0, 2)}, {}, np) is None
+    case = {"template": [{"state": "Q"}], "state": {"Q": np.zeros(3)}}
+    assert resume_checked({"state": {"Q": np.zeros(3)}, "rngs": {}}, case) is not None
+    for bad in (np.zeros(4), (1.0, 2), [0.0, 0.0, 0.0], 1.0):
+        assert resume_checked({"state": {"Q": bad}, "rngs": {}}, case) is None

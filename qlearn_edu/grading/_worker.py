@@ -55,6 +55,7 @@ _MAX_NUMBER = 40  # characters of one JSON number where Python does not bound in
 BAD_REPLY = "BadReply"  # the parent could not read the reply (malformed, too large, too deep)
 TOO_LARGE = "ReplyTooLarge"  # the worker refused to send a reply larger than REPLY_CAP
 SCAN_CPU = 2.0  # CPU seconds the static scan of one file may take in its job (the kernel stops it)
+GENERATOR_SET = "GeneratorSet"  # a replayed case's generator changed in a way no draw changes it
 MAX_FINDINGS = 20  # findings of the static scan sent back (the report lists five)
 
 
@@ -662,6 +663,8 @@ def main(lib_dir):
         chan.send({"t": "start", "i": i})
         try:
             out = {"ok": run_any(load, module, case, np, random)}
+        except GeneratorSet:  # raised by the worker itself, after the file's call returned
+            out = {"error": _grader_error(GENERATOR_SET)}
         except (SystemExit, KeyboardInterrupt):
             chan.send({"t": "fatal", "kind": "exit", "during": i})
             os._exit(FATAL_EXIT)
@@ -915,12 +918,16 @@ def _run_case(module, case, np):
     keep = bool(case.get("returns"))
     start = int(case["replay"].get("start", 0)) if case.get("replay") else 0
     resume = None
+    drawn = _Drawn(np) if case.get("replay") else None
+    copy_nd, nd = np.ndarray.copy, np.ndarray
     for k in range(n):
         if k == start > 0:
-            resume = _resume_point(state, rngs, np)
+            resume = _resume_point(state, rngs, np)  # None: no replay, which then fails
         ret = call(k)
-        if keep:
-            returns.append(ret)
+        if drawn is not None:
+            drawn.check(rngs)
+        if keep:  # a copy: a function that returns one array, updated in place, is right too
+            returns.append(copy_nd(ret) if isinstance(ret, nd) else ret)
         if k in record:
             for name, arr in state.items():
                 snaps[name].append(arr.copy() if isinstance(arr, np.ndarray) else arr)
@@ -932,13 +939,28 @@ def _run_case(module, case, np):
     return out
 
 
-def _resume_point(state, rngs, np, _format=format, _int=int, _str=str, _getattr=getattr):
+def _resume_point(state, rngs, np, _format=format, _int=int, _str=str, _getattr=getattr, _type=type):
     """Where the replay starts instead of call 0 (``replay["start"]``): the in-place arguments
     and, for each shared generator, its bit generator's state and the number of children its
     seed sequence has spawned, read by the worker before that call. A replay from there sees
     the generator as the first run's call saw it, but none of the calls before: a function of
-    its arguments and generator answers as it did; one that counts its calls does not."""
-    out = {"state": {k: (v.copy() if _getattr(v, "copy", None) else v) for k, v in state.items()}, "rngs": {}}
+    its arguments and generator answers as it did; one that counts its calls does not.
+
+    The arguments are taken as plain values (NumPy's own copy of an array, whatever its class;
+    a number of a built-in or NumPy type), so no method of the file's runs here and nothing but
+    their values reaches the replay (red team 9 returned an array whose ``copy()`` carried a
+    count). Anything else: None (the case fails)."""
+    plain = {}
+    for k, v in state.items():
+        if isinstance(v, np.ndarray):
+            plain[k] = np.ndarray.copy(np.ndarray.view(v, np.ndarray))
+        elif _type(v) in (int, float, bool):
+            plain[k] = v
+        elif _type(v) in (np.float64, np.float32, np.int64, np.int32, np.bool_):
+            plain[k] = v.item()
+        else:
+            return None
+    out = {"state": plain, "rngs": {}}
     for seed, g in rngs.items():
         bits = g.bit_generator
         st = bits.state
@@ -951,6 +973,97 @@ def _resume_point(state, rngs, np, _format=format, _int=int, _str=str, _getattr=
             _int(seq.n_children_spawned),
         ]
     return out
+
+
+_PCG_MULT = 0x2360ED051FC65DA44385DF649FCCF645  # PCG64's multiplier: state <- state * MULT + inc
+_M128, _M64 = (1 << 128) - 1, (1 << 64) - 1
+MAX_DRAW_STEPS = 1 << 20  # 64-bit steps one call may advance its generator (honest calls: a few)
+_FORWARD = 64  # steps tried one by one before the exact distance is computed
+
+
+class GeneratorSet(Exception):
+    """A replayed case's generator was changed between two calls in a way that no draw changes
+    it (its state written: ``rng.bit_generator.state = ...``)."""
+
+
+def _pcg_output(s):
+    """PCG64's 64-bit output (XSL-RR) from the state after its step."""
+    hi, lo = s >> 64, s & _M64
+    x, r = hi ^ lo, hi >> 58
+    return ((x >> r) | (x << ((-r) & 63))) & _M64
+
+
+def _lcg_distance(cur, target, mult, plus):
+    """Steps of the LCG ``s <- s * mult + plus (mod 2^128)`` from ``cur`` to ``target`` (Brown's
+    jump-ahead run bit by bit, as in PCG's ``distance``); None when ``target`` is not on the
+    stream (another increment)."""
+    dist, bit = 0, 1
+    while cur != target:
+        if bit > _M128:
+            return None
+        if (cur ^ target) & bit:
+            cur = (cur * mult + plus) & _M128
+            dist |= bit
+        plus = ((mult + 1) * plus) & _M128
+        mult = (mult * mult) & _M128
+        bit <<= 1
+    return dist
+
+
+class _Drawn:
+    """Checks, after each call of a replayed case, that every shared generator moved only as
+    draws move it: its state a bounded number of PCG64 steps further on the same stream, its
+    32-bit buffer either as before, consumed, or refilled from one of those steps' outputs.
+    Without it, the fields a draw of doubles never touches (the buffer) or a state written by
+    the file carried a memory of earlier calls into the replay, whose generator starts as the
+    first run's was (red team 9: a count of calls, the signs of a43). What a file can still do
+    is advance its generator by draws it chooses, or compute from its state: a function of its
+    ``rng``, as the replay expects."""
+
+    def __init__(self, np):
+        self.np = np
+        self.last = {}
+
+    @staticmethod
+    def fields(g):
+        st = g.bit_generator.state
+        if st.get("bit_generator") != "PCG64":
+            raise GeneratorSet()
+        return st["state"]["state"], st["state"]["inc"], st["has_uint32"], st["uinteger"]
+
+    def check(self, rngs):
+        for seed, g in rngs.items():
+            now = self.fields(g)
+            before = self.last.get(seed)
+            if before is None:  # made during this call: it started from its seed
+                before = self.fields(self.np.random.Generator(self.np.random.PCG64(int(seed))))
+            if not self.drawn(before, now):
+                raise GeneratorSet()
+            self.last[seed] = now
+
+    @staticmethod
+    def drawn(before, now):
+        (s0, inc, h0, u0), (s1, inc1, h1, u1) = before, now
+        if inc1 != inc:
+            return False
+        s, steps = s0, None
+        for j in range(_FORWARD):
+            if s == s1:
+                steps = j
+                break
+            s = (s * _PCG_MULT + inc) & _M128
+        if steps is None:
+            steps = _lcg_distance(s0, s1, _PCG_MULT, inc)
+            if steps is None or steps > MAX_DRAW_STEPS:
+                return False
+        if u1 == u0 and not (h1 and not h0):
+            return True  # the buffer as it was, or consumed
+        s = s0  # refilled: its value is the upper half of one of these steps' outputs
+        for _ in range(steps):
+            s = (s * _PCG_MULT + inc) & _M128
+            if _pcg_output(s) >> 32 == u1:
+                return True
+        return False
 
 
 def resume_checked(resume, case):
@@ -968,6 +1081,16 @@ def resume_checked(resume, case):
     allowed = set(case.get("state", {})) | ({case["assign"]} if case.get("assign") else set())
     if not set(state) <= allowed:
         return None
+    import numpy as np
+
+    for name, v in state.items():
+        first = case.get("state", {}).get(name)
+        if isinstance(v, np.ndarray):
+            want = np.shape(first) if first is not None else v.shape
+            if type(v) is not np.ndarray or (v.shape != want and not (v.ndim == 0 and want == ())):
+                return None
+        elif type(v) not in (int, float, bool) or (isinstance(first, np.ndarray) and np.ndim(first)):
+            return None
     out = {}
     for seed, entry in rngs.items():
         if not isinstance(entry, list) or len(entry) != 5:
@@ -1044,7 +1167,8 @@ def _run_replay(load, case, np, random):
         if draws[1, k] < float(rp["swap"]):
             for key, g in list(rngs.items()):
                 rngs[key] = _twin(g, np)
-        returns.append(call(k))
+        ret = call(k)
+        returns.append(np.ndarray.copy(ret) if isinstance(ret, np.ndarray) else ret)
     return _pack_returns(returns, np)
 
 

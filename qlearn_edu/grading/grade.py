@@ -22,7 +22,7 @@ import numpy as np
 from . import _worker
 from ._worker import encode
 from .checks import EXERCISES
-from .sandbox import CaseError, Job, Outcome, Sandbox, _case_result, scrub
+from .sandbox import GRADER_ERROR_TYPES, CaseError, Job, Outcome, Sandbox, _case_result, scrub
 from .spec import Case, Check, Exercise, Failure, key_entropy
 from .static import Finding
 
@@ -230,9 +230,12 @@ def run_trusted(ex: Exercise, source: str, call: dict) -> object:
         return module
 
     case = _worker.decode(encode(call))
-    out = {"ok": _worker.run_any(load, None if case.get("fresh_module") else load(), case, np, random)}
-    resume = out["ok"].pop("resume", None)
-    if "replay" in case:  # the sandbox's second process (Sandbox._replay), here in this one
+    try:
+        out = {"ok": _worker.run_any(load, None if case.get("fresh_module") else load(), case, np, random)}
+    except _worker.GeneratorSet:  # as the worker answers it
+        out = {"error": _worker._grader_error(_worker.GENERATOR_SET)}
+    resume = out["ok"].pop("resume", None) if "ok" in out else None
+    if "replay" in case and "ok" in out:  # the sandbox's second process (Sandbox._replay), here in this one
         again = dict(_worker.decode(encode(call)), replay_only=True)  # its in-place arguments untouched
         if int(case["replay"].get("start", 0)):
             again["resume"] = _worker.resume_checked(_worker.decode(encode(resume)), case)
@@ -350,9 +353,8 @@ def _score(ex: Exercise, plans: list[_Planned], path: Path, outcome: Outcome) ->
             if bad is not None:
                 # Not which exception: the class is the code's choice among dozens, so naming it
                 # would report a few bits of a hidden input (red team 8).
-                hidden_failures.append(
-                    (i, "raised an exception" if isinstance(got, CaseError) else bad.summary)
-                )
+                own = isinstance(got, CaseError) and got.type not in GRADER_ERROR_TYPES
+                hidden_failures.append((i, "raised an exception" if own else bad.summary))
         k += len(p.hidden)
         if ok and hidden_failures:
             ok = False

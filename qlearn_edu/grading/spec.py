@@ -512,6 +512,12 @@ def replayed(case: Case) -> Case:
         a = as_float_array(got.get("returns")) if isinstance(got, dict) else None
         a = a[start:] if a is not None and a.ndim else a
         b = as_float_array(got.get("replay")) if isinstance(got, dict) else None
+        if b is None and a is not None:
+            return Failure(
+                "the second run of the same calls could not be made",
+                f"it starts at call {start + 1} from the first run's arguments there, which must be plain "
+                "numbers or arrays (or the first run stopped before it)",
+            )
         if a is None or b is None or a.shape != b.shape:
             return Failure(
                 "the second run of the same calls did not return one value per call",
