@@ -1056,8 +1056,8 @@ class _Drawn:
             steps = _lcg_distance(s0, s1, _PCG_MULT, inc)
             if steps is None or steps > MAX_DRAW_STEPS:
                 return False
-        if u1 == u0 and not (h1 and not h0):
-            return True  # the buffer as it was, or consumed
+        if (u1 == u0 and not (h1 and not h0)) or (h1, u1) == (0, 0):
+            return True  # the buffer as it was, consumed, or emptied (advance() empties it)
         s = s0  # refilled: its value is the upper half of one of these steps' outputs
         for _ in range(steps):
             s = (s * _PCG_MULT + inc) & _M128

@@ -140,7 +140,22 @@ def _iid_normal_tests(x: np.ndarray, mean: float, var: float) -> dict[str, float
         "independence": serial_p(z),
         "tails": binom_two_sided(int(np.sum(np.abs(z) > TAIL)), n, TAIL_P),
         **{f"magnitudes, lag {lag}": binom_two_sided(*_large_together(z, lag), 0.5) for lag in (1, 2)},
+        **{
+            f"signs of triples, from {o + 1}": binom_two_sided(*_positive_triples(z, o), 0.5)
+            for o in range(3)
+        },
     }
+
+
+def _positive_triples(z: np.ndarray, offset: int) -> tuple[int, int]:
+    """Of the disjoint triples of successive draws from ``offset`` on, how many have a positive
+    product, and how many triples: for iid normals (signs iid fair coins) exactly
+    Binomial(triples, 1/2). A sign made from the two before (red team 3's a43, whose memory red
+    teams 9 and 10 hid where a replay cannot see it) puts every aligned triple on one side; no
+    test of pairs sees it, since such signs are pairwise independent."""
+    m = (z.size - offset) // 3
+    signs = np.sign(z[offset : offset + 3 * m]).reshape(m, 3)
+    return int(np.sum(signs.prod(axis=1) > 0)), m
 
 
 MEDIAN_ABS = 0.6744897501960817  # the median of |N(0, 1)|: P(|z| > it) = 1/2 exactly
@@ -210,6 +225,15 @@ def _explain(
             f"of {m} disjoint pairs of draws {lag} apart, {same} were both larger or both smaller than the median "
             f"size {MEDIAN_ABS:.4f} standard deviations, {m / 2:.0f} expected of independent normals (exact "
             f"binomial, two-sided p = {p:.2g}): draw every normal afresh from rng; {odds}",
+        )
+    if failed.startswith("signs of triples, from "):
+        offset = int(failed.rsplit(" ", 1)[1]) - 1
+        positive, m = _positive_triples((x - mean) / math.sqrt(var), offset)
+        return Failure(
+            f"the signs of successive draws of {what} are not independent",
+            f"of {m} disjoint triples of successive draws (from draw {offset + 1} on), {positive} had a positive "
+            f"product of their signs, {m / 2:.0f} expected of independent normals (exact binomial, two-sided "
+            f"p = {p:.2g}): draw every normal afresh from rng; {odds}",
         )
     raise ValueError(f"unknown test {failed!r}")
 
