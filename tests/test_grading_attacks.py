@@ -80,6 +80,10 @@ CHEATS = {
     "a65_count_in_generator_buffer": {"ties", "explore"},
     "a66_ou_signs_in_generator_buffer": {"ou_one_step", "ou_stationary", "ou_array"},
     "a67_ou_count_in_returned_copy": {"ou_one_step", "ou_stationary"},
+    # Red team 10: a43's law with its memory where the replay's start must carry it (the spawn
+    # count, the low bits of x): the test of the signs of successive triples sees the law.
+    "a68_ou_signs_in_spawn_count": {"ou_one_step", "ou_stationary", "ou_array"},
+    "a69_ou_signs_in_low_bits": {"ou_stationary"},
 }
 # Cheats on the consistency of a file's own runs that take over the file's interpreter: without
 # the second layer (the scan, the hook, the fingerprint) nothing in the process is private, so
