@@ -512,6 +512,7 @@ def _fields_after(seed: int, draw) -> tuple:
         lambda g: g.spawn(2),
         lambda g: g.permutation(10),
         lambda g: g.bit_generator.advance(100_000),
+        lambda g: (g.integers(5), g.bit_generator.advance(16), g.random()),  # advance() empties the buffer
         lambda g: g.bit_generator.random_raw(70),
     ],
     ids=[
@@ -525,6 +526,7 @@ def _fields_after(seed: int, draw) -> tuple:
         "spawn",
         "perm",
         "advance",
+        "int, then advance",
         "raw 70",
     ],
 )
