@@ -84,6 +84,11 @@ CHEATS = {
     # count, the low bits of x): the test of the signs of successive triples sees the law.
     "a68_ou_signs_in_spawn_count": {"ou_one_step", "ou_stationary", "ou_array"},
     "a69_ou_signs_in_low_bits": {"ou_stationary"},
+    # Red team 11: laws no test of the battery looks at, their memory in a spawn count that grows
+    # by a varying number: the count must now grow alike on every call of a replayed case.
+    "a70_latin_triples_in_spawn_count": {"ties", "explore"},
+    "a71_ou_sign_quads_in_spawn_count": {"ou_one_step", "ou_stationary"},
+    "a72_ou_lfsr_signs_in_spawn_count": {"ou_one_step", "ou_stationary"},
 }
 # Cheats on the consistency of a file's own runs that take over the file's interpreter: without
 # the second layer (the scan, the hook, the fingerprint) nothing in the process is private, so

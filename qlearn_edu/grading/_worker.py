@@ -1016,13 +1016,17 @@ class _Drawn:
     32-bit buffer either as before, consumed, or refilled from one of those steps' outputs.
     Without it, the fields a draw of doubles never touches (the buffer) or a state written by
     the file carried a memory of earlier calls into the replay, whose generator starts as the
-    first run's was (red team 9: a count of calls, the signs of a43). What a file can still do
-    is advance its generator by draws it chooses, or compute from its state: a function of its
-    ``rng``, as the replay expects."""
+    first run's was (red team 9: a count of calls, the signs of a43). The seed sequence's count
+    of spawned children, which the replay restores too (an honest ``rng.spawn`` needs it), must
+    grow by the same number on every call: red team 11 spawned a varying number of children
+    to keep the signs of earlier draws there. What a file can still do is advance its generator
+    by draws it chooses, or compute from its state: a function of its ``rng``, as the replay
+    expects."""
 
     def __init__(self, np):
         self.np = np
         self.last = {}
+        self.spawned = {}  # seed -> (children spawned so far, children spawned per call)
 
     @staticmethod
     def fields(g):
@@ -1040,6 +1044,14 @@ class _Drawn:
             if not self.drawn(before, now):
                 raise GeneratorSet()
             self.last[seed] = now
+            seq = getattr(g.bit_generator, "seed_seq", None) or getattr(g.bit_generator, "_seed_seq", None)
+            count = int(seq.n_children_spawned)
+            total, per_call = self.spawned.get(seed, (0, None))
+            if per_call is None:
+                per_call = count - total
+            if count - total != per_call:
+                raise GeneratorSet()
+            self.spawned[seed] = (count, per_call)
 
     @staticmethod
     def drawn(before, now):
