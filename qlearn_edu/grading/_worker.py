@@ -1037,21 +1037,26 @@ class _Drawn:
 
     def check(self, rngs):
         for seed, g in rngs.items():
-            now = self.fields(g)
+            bits = g.bit_generator
+            st = bits.state
+            now = st["state"]["state"], st["state"]["inc"], st["has_uint32"], st["uinteger"]
             before = self.last.get(seed)
             if before is None:  # made during this call: it started from its seed
+                if st.get("bit_generator") != "PCG64":
+                    raise GeneratorSet()
                 before = self.fields(self.np.random.Generator(self.np.random.PCG64(int(seed))))
-            if not self.drawn(before, now):
+                seq = getattr(bits, "seed_seq", None) or getattr(bits, "_seed_seq", None)
+                self.spawned[seed] = [seq, 0, None]  # the seed sequence, children so far, per call
+            if now != before and not self.drawn(before, now):
                 raise GeneratorSet()
             self.last[seed] = now
-            seq = getattr(g.bit_generator, "seed_seq", None) or getattr(g.bit_generator, "_seed_seq", None)
-            count = int(seq.n_children_spawned)
-            total, per_call = self.spawned.get(seed, (0, None))
-            if per_call is None:
-                per_call = count - total
-            if count - total != per_call:
+            spawn = self.spawned[seed]
+            count = spawn[0].n_children_spawned
+            if spawn[2] is None:
+                spawn[2] = count - spawn[1]
+            elif count - spawn[1] != spawn[2]:
                 raise GeneratorSet()
-            self.spawned[seed] = (count, per_call)
+            spawn[1] = count
 
     @staticmethod
     def drawn(before, now):
