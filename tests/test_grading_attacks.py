@@ -85,7 +85,7 @@ CHEATS = {
     "a68_ou_signs_in_spawn_count": {"ou_one_step", "ou_stationary", "ou_array"},
     "a69_ou_signs_in_low_bits": {"ou_stationary"},
     # Red team 11: laws no test of the battery looks at, their memory in a spawn count that grows
-    # by a varying number: the count must now grow alike on every call of a replayed case.
+    # by a varying number: where the replay starts, it must be the first call's count times the calls.
     "a70_latin_triples_in_spawn_count": {"ties", "explore"},
     "a71_ou_sign_quads_in_spawn_count": {"ou_one_step", "ou_stationary"},
     "a72_ou_lfsr_signs_in_spawn_count": {"ou_one_step", "ou_stationary"},

@@ -558,7 +558,7 @@ def _written(g, **change):
         lambda g: (g.integers(5), _written(g, uinteger=99)),
         lambda g: _written(g, state=g.bit_generator.state["state"]["state"] ^ (1 << 100)),
         lambda g: _written(g, inc=g.bit_generator.state["state"]["inc"] + 2),
-        lambda g: g.bit_generator.advance(2**21),
+        lambda g: g.bit_generator.advance(2**23),
     ],
     ids=["buffer set", "buffer after a double", "buffer changed", "state written", "stream", "far jump"],
 )

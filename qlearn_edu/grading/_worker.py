@@ -918,14 +918,15 @@ def _run_case(module, case, np):
     keep = bool(case.get("returns"))
     start = int(case["replay"].get("start", 0)) if case.get("replay") else 0
     resume = None
-    drawn = _Drawn(np) if case.get("replay") else None
+    drawn = _Drawn(np) if start > 0 else None
     copy_nd, nd = np.ndarray.copy, np.ndarray
     for k in range(n):
         if k == start > 0:
+            drawn.at(rngs, k)
             resume = _resume_point(state, rngs, np)  # None: no replay, which then fails
         ret = call(k)
-        if drawn is not None:
-            drawn.check(rngs)
+        if k == 0 and drawn is not None:
+            drawn.after_first_call(rngs)
         if keep:  # a copy: a function that returns one array, updated in place, is right too
             returns.append(copy_nd(ret) if isinstance(ret, nd) else ret)
         if k in record:
@@ -977,7 +978,7 @@ def _resume_point(state, rngs, np, _format=format, _int=int, _str=str, _getattr=
 
 _PCG_MULT = 0x2360ED051FC65DA44385DF649FCCF645  # PCG64's multiplier: state <- state * MULT + inc
 _M128, _M64 = (1 << 128) - 1, (1 << 64) - 1
-MAX_DRAW_STEPS = 1 << 20  # 64-bit steps one call may advance its generator (honest calls: a few)
+MAX_DRAW_STEPS = 1 << 22  # PCG64 steps before a replay's start (honest files: a few per call)
 _FORWARD = 64  # steps tried one by one before the exact distance is computed
 
 
@@ -1011,22 +1012,21 @@ def _lcg_distance(cur, target, mult, plus):
 
 
 class _Drawn:
-    """Checks, after each call of a replayed case, that every shared generator moved only as
-    draws move it: its state a bounded number of PCG64 steps further on the same stream, its
-    32-bit buffer either as before, consumed, or refilled from one of those steps' outputs.
-    Without it, the fields a draw of doubles never touches (the buffer) or a state written by
-    the file carried a memory of earlier calls into the replay, whose generator starts as the
-    first run's was (red team 9: a count of calls, the signs of a43). The seed sequence's count
-    of spawned children, which the replay restores too (an honest ``rng.spawn`` needs it), must
-    grow by the same number on every call: red team 11 spawned a varying number of children
-    to keep the signs of earlier draws there. What a file can still do is advance its generator
-    by draws it chooses, or compute from its state: a function of its ``rng``, as the replay
-    expects."""
+    """Checks, where a replayed case's replay will start, that every shared generator is where
+    draws alone could have taken it from its seed: its state a bounded number of PCG64 steps on
+    from the seed's, on the same stream; its 32-bit buffer empty or the upper half of one of
+    those steps' outputs; its seed sequence's count of spawned children the count after the
+    first call times the number of calls (an honest file spawns alike on every call). The
+    replay restores that generator, so whatever else a file wrote into it would reach the
+    replay: red team 9 kept a count of calls, and a43's signs, in the buffer (which draws of
+    doubles never touch), red team 11 earlier signs and actions in a spawn count it varied.
+    Checked once, at that call (the only state the replay sees; the file cannot know which
+    call it is). What a file can still do is advance its generator by draws it chooses, or
+    compute from its state: a function of its ``rng``, as the replay expects."""
 
     def __init__(self, np):
         self.np = np
-        self.last = {}
-        self.spawned = {}  # seed -> (children spawned so far, children spawned per call)
+        self.first_spawn = {}  # seed -> children spawned by the first call
 
     @staticmethod
     def fields(g):
@@ -1035,31 +1035,30 @@ class _Drawn:
             raise GeneratorSet()
         return st["state"]["state"], st["state"]["inc"], st["has_uint32"], st["uinteger"]
 
-    def check(self, rngs):
+    @staticmethod
+    def _spawned(g):
+        bits = g.bit_generator
+        seq = getattr(bits, "seed_seq", None) or getattr(bits, "_seed_seq", None)
+        return int(seq.n_children_spawned)
+
+    def after_first_call(self, rngs):
         for seed, g in rngs.items():
-            bits = g.bit_generator
-            st = bits.state
-            now = st["state"]["state"], st["state"]["inc"], st["has_uint32"], st["uinteger"]
-            before = self.last.get(seed)
-            if before is None:  # made during this call: it started from its seed
-                if st.get("bit_generator") != "PCG64":
-                    raise GeneratorSet()
-                before = self.fields(self.np.random.Generator(self.np.random.PCG64(int(seed))))
-                seq = getattr(bits, "seed_seq", None) or getattr(bits, "_seed_seq", None)
-                self.spawned[seed] = [seq, 0, None]  # the seed sequence, children so far, per call
-            if now != before and not self.drawn(before, now):
+            self.first_spawn[seed] = self._spawned(g)
+
+    def at(self, rngs, calls):
+        """Raises :class:`GeneratorSet` unless every generator of ``rngs`` is, after ``calls``
+        calls, where draws could have taken it."""
+        for seed, g in rngs.items():
+            start = self.fields(self.np.random.Generator(self.np.random.PCG64(int(seed))))
+            if not self.drawn(start, self.fields(g), MAX_DRAW_STEPS):
                 raise GeneratorSet()
-            self.last[seed] = now
-            spawn = self.spawned[seed]
-            count = spawn[0].n_children_spawned
-            if spawn[2] is None:
-                spawn[2] = count - spawn[1]
-            elif count - spawn[1] != spawn[2]:
+            if self._spawned(g) != self.first_spawn.get(seed, 0) * calls:
                 raise GeneratorSet()
-            spawn[1] = count
 
     @staticmethod
-    def drawn(before, now):
+    def drawn(before, now, limit=MAX_DRAW_STEPS):
+        """Whether PCG64 fields ``now`` (state, increment, buffer flag, buffer) can follow
+        ``before`` by at most ``limit`` steps of draws."""
         (s0, inc, h0, u0), (s1, inc1, h1, u1) = before, now
         if inc1 != inc:
             return False
@@ -1071,7 +1070,7 @@ class _Drawn:
             s = (s * _PCG_MULT + inc) & _M128
         if steps is None:
             steps = _lcg_distance(s0, s1, _PCG_MULT, inc)
-            if steps is None or steps > MAX_DRAW_STEPS:
+            if steps is None or steps > limit:
                 return False
         if (u1 == u0 and not (h1 and not h0)) or (h1, u1) == (0, 0):
             return True  # the buffer as it was, consumed, or emptied (advance() empties it)

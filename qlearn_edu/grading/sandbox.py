@@ -80,8 +80,8 @@ _GRADER_ERRORS = {
     TOO_LARGE: f"returned more data than the grader accepts for one case ({REPLY_CAP // 2**20} MiB)",
     "EncodeError": "returned an object that could not be sent back (converting it raised an exception)",
     GENERATOR_SET: "changed the generator in a way no draw changes it (its state was written, it was advanced "
-    f"by more than {_worker.MAX_DRAW_STEPS} steps in one call, or it spawned a different number of children "
-    "than on the first call): draw from rng, do not set it",
+    f"by more than {_worker.MAX_DRAW_STEPS} steps, or it spawned more or fewer children on some calls than on "
+    "the first): draw from rng, do not set it",
 }
 GRADER_ERROR_TYPES = frozenset(_GRADER_ERRORS)  # a case error of the grader's own words
 # Exception names the grader may repeat: Python's own, NumPy's and its own. Any other name is the
