@@ -609,7 +609,10 @@ def main(lib_dir):
     # (string: _string; decimal: _pydecimal where _decimal is missing), which the finder refuses.
     # unicodedata: the parser imports it to normalise identifiers that are not ASCII (a file with
     # a variable named θ compiles only if it is there).
-    for name in [*sorted(ALLOWED_IMPORTS - {"__future__"}), "unicodedata"]:
+    # Only those the file names (an import names its module; a name built at run time is refused
+    # by the scan): each costs its import, and a job that imports none saves about 8 ms.
+    wanted = [m for m in sorted(ALLOWED_IMPORTS - {"__future__"}) if m in source]
+    for name in [*wanted, *(["unicodedata"] if not source.isascii() else [])]:
         try:
             __import__(name)
         except ImportError:
@@ -705,13 +708,14 @@ def _scan(source, filename, scan_cpu, timeout):
     (an f-string of 66 000 fields, hundreds of nested lambdas) is stopped by the kernel
     (SIGXCPU) after ``scan_cpu`` seconds, and its memory is the job's. The rules are in
     ``_scan.py``, beside this file (bound there in the OS sandbox)."""
-    import importlib.util
     import resource
+    import types
 
     path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "_scan.py")
-    spec = importlib.util.spec_from_file_location("_qlearn_edu_scan", path)
-    scanner = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(scanner)
+    scanner = types.ModuleType("_qlearn_edu_scan")  # run as a module, without importlib's machinery
+    scanner.__file__ = path
+    with open(path, encoding="utf-8") as f:
+        exec(compile(f.read(), path, "exec", dont_inherit=True), scanner.__dict__)
     used = resource.getrusage(resource.RUSAGE_SELF)
     soft = math.ceil(used.ru_utime + used.ru_stime + scan_cpu)
     cpu = math.ceil(timeout) + 1
