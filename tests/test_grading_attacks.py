@@ -89,6 +89,8 @@ CHEATS = {
     "a70_latin_triples_in_spawn_count": {"ties", "explore"},
     "a71_ou_sign_quads_in_spawn_count": {"ou_one_step", "ou_stationary"},
     "a72_ou_lfsr_signs_in_spawn_count": {"ou_one_step", "ou_stationary"},
+    # Red team 12: the generator written only after the replay's start, where it was not checked.
+    "a73_ou_memory_written_after_the_check": {"ou_one_step"},
 }
 # Cheats on the consistency of a file's own runs that take over the file's interpreter: without
 # the second layer (the scan, the hook, the fingerprint) nothing in the process is private, so

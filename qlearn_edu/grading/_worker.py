@@ -611,8 +611,9 @@ def main(lib_dir):
     # a variable named θ compiles only if it is there).
     # Only those the file names (an import names its module; a name built at run time is refused
     # by the scan): each costs its import, and a job that imports none saves about 8 ms.
+    # unicodedata always: an ASCII file needs it too for a "\N{...}" escape (red team 12).
     wanted = [m for m in sorted(ALLOWED_IMPORTS - {"__future__"}) if m in source]
-    for name in [*wanted, *(["unicodedata"] if not source.isascii() else [])]:
+    for name in [*wanted, "unicodedata"]:
         try:
             __import__(name)
         except ImportError:
@@ -923,10 +924,12 @@ def _run_case(module, case, np):
     start = int(case["replay"].get("start", 0)) if case.get("replay") else 0
     resume = None
     drawn = _Drawn(np) if start > 0 else None
+    checks = {int(j) for j in case["replay"].get("checks", ())} if drawn is not None else set()
     copy_nd, nd = np.ndarray.copy, np.ndarray
     for k in range(n):
-        if k == start > 0:
+        if k == start > 0 or k in checks:
             drawn.at(rngs, k)
+        if k == start > 0:
             resume = _resume_point(state, rngs, np)  # None: no replay, which then fails
         ret = call(k)
         if k == 0 and drawn is not None:
@@ -936,6 +939,8 @@ def _run_case(module, case, np):
         if k in record:
             for name, arr in state.items():
                 snaps[name].append(arr.copy() if isinstance(arr, np.ndarray) else arr)
+    if n in checks:
+        drawn.at(rngs, n)
     out = {"snaps": snaps}
     if keep:
         out["returns"] = _pack_returns(returns, np)
@@ -982,7 +987,7 @@ def _resume_point(state, rngs, np, _format=format, _int=int, _str=str, _getattr=
 
 _PCG_MULT = 0x2360ED051FC65DA44385DF649FCCF645  # PCG64's multiplier: state <- state * MULT + inc
 _M128, _M64 = (1 << 128) - 1, (1 << 64) - 1
-MAX_DRAW_STEPS = 1 << 22  # PCG64 steps before a replay's start (honest files: a few per call)
+MAX_DRAW_STEPS = 1 << 22  # PCG64 steps between two checks of a generator (honest files: a few per call)
 _FORWARD = 64  # steps tried one by one before the exact distance is computed
 
 
@@ -1024,13 +1029,16 @@ class _Drawn:
     replay restores that generator, so whatever else a file wrote into it would reach the
     replay: red team 9 kept a count of calls, and a43's signs, in the buffer (which draws of
     doubles never touch), red team 11 earlier signs and actions in a spawn count it varied.
-    Checked once, at that call (the only state the replay sees; the file cannot know which
-    call it is). What a file can still do is advance its generator by draws it chooses, or
-    compute from its state: a function of its ``rng``, as the replay expects."""
+    Checked there and then, against the last check, at calls after it drawn from the case's
+    seed (``replay["checks"]``; the file cannot know which): red team 12 wrote its memory into
+    the generator only after the first half of the calls, where the replay's run writes it
+    alike. What a file can still do is advance its generator by draws it chooses, or compute
+    from its state: a function of its ``rng``, as the replay expects."""
 
     def __init__(self, np):
         self.np = np
         self.first_spawn = {}  # seed -> children spawned by the first call
+        self.last = {}  # seed -> its fields at the last check
 
     @staticmethod
     def fields(g):
@@ -1053,11 +1061,15 @@ class _Drawn:
         """Raises :class:`GeneratorSet` unless every generator of ``rngs`` is, after ``calls``
         calls, where draws could have taken it."""
         for seed, g in rngs.items():
-            start = self.fields(self.np.random.Generator(self.np.random.PCG64(int(seed))))
-            if not self.drawn(start, self.fields(g), MAX_DRAW_STEPS):
+            before = self.last.get(seed)
+            if before is None:
+                before = self.fields(self.np.random.Generator(self.np.random.PCG64(int(seed))))
+            now = self.fields(g)
+            if not self.drawn(before, now, MAX_DRAW_STEPS):
                 raise GeneratorSet()
             if self._spawned(g) != self.first_spawn.get(seed, 0) * calls:
                 raise GeneratorSet()
+            self.last[seed] = now
 
     @staticmethod
     def drawn(before, now, limit=MAX_DRAW_STEPS):

@@ -459,6 +459,7 @@ def rng_dependence_case(
 REPLAY_HISTORY = (1, 6)  # calls with another generator before the replay: drawn in [1, 6]
 REPLAY_BETWEEN = 0.15  # rate of the replay's calls preceded by a call with another generator
 REPLAY_SWAP = 0.05  # rate of the replay's calls before which the generator becomes a copy of itself
+REPLAY_CHECKS = 64  # calls after the replay's start at which the first run's generator is checked
 
 
 def replayed(case: Case) -> Case:
@@ -503,6 +504,11 @@ def replayed(case: Case) -> Case:
     n = int(case.call["n"])
     start = int(rng.integers(1, n // 2 + 1)) if n > 1 else 0  # a replay from call 0 misses a counter
     case.call["replay"]["start"] = start
+    # Calls before which (n: after the last) the worker checks the generator again (_Drawn):
+    # REPLAY_CHECKS of them after the start, where the file cannot know them.
+    later = np.arange(start + 1, n + 1)
+    picks = rng.choice(later, size=min(REPLAY_CHECKS, later.size), replace=False) if start else later[:0]
+    case.call["replay"]["checks"] = sorted(int(j) for j in picks)
     first_judge = case.judge
 
     def judge(got: Any) -> Failure | None:
