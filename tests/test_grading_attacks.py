@@ -91,6 +91,11 @@ CHEATS = {
     "a72_ou_lfsr_signs_in_spawn_count": {"ou_one_step", "ou_stationary"},
     # Red team 12: the generator written only after the replay's start, where it was not checked.
     "a73_ou_memory_written_after_the_check": {"ou_one_step"},
+    # Red team 13: the replay's parameters computed from the case's seed, which the file reads
+    # (a74); laws computed from the generator's state with no memory (a75, a76).
+    "a74_ou_memory_between_known_checks": {"ou_one_step", "ou_stationary"},
+    "a75_ou_signs_recomputed_from_the_state": {"ou_one_step", "ou_stationary"},
+    "a76_triples_recomputed_from_the_state": {"ties", "explore"},
 }
 # Cheats on the consistency of a file's own runs that take over the file's interpreter: without
 # the second layer (the scan, the hook, the fingerprint) nothing in the process is private, so

@@ -599,3 +599,35 @@ def test_the_replay_starts_from_plain_copies_of_the_arguments():
     assert resume_checked({"state": {"Q": np.zeros(3)}, "rngs": {}}, case) is not None
     for bad in (np.zeros(4), (1.0, 2), [0.0, 0.0, 0.0], 1.0):
         assert resume_checked({"state": {"Q": bad}, "rngs": {}}, case) is None
+
+
+# Red team 13 ---------------------------------------------------------------------------------
+
+
+def test_grade_mode_draws_the_replay_from_the_secret_not_from_the_case_seed():
+    """The replay's parameters followed from the case's ``rng`` seed, which the file reads from
+    its generator: red team 13 computed the calls where the generator is checked (a74)."""
+    for key in ("ex03", "ex07"):
+        ex = get_exercise(key)
+        cases = [c for p in Suite(secret="red team 13").plan(ex) for c in p.hidden if "replay" in c.call]
+        assert cases
+        for case in cases:
+            seed = next(t["rng"] for t in case.call["template"] if "rng" in t)
+            probe = np.random.default_rng([seed, 1])
+            probe.integers(1, 7)
+            assert case.call["replay"]["other"] != int(probe.integers(2**31))
+
+
+def test_the_replay_generator_of_a_file_that_never_spawned_has_another_seed_sequence():
+    """Same state, same draws, another seed sequence: a file that counts its calls from its seed
+    and its state (a75, a76: no memory at all) counts wrong in the replay; an honest one and a
+    spawning one answer alike (the honest files and test_the_replay_resumes_a_generator_that_spawned_children)."""
+    reader = (
+        "import numpy as np\n"
+        "def f(x, rng):\n"
+        "    return float(x + rng.standard_normal() + (rng.bit_generator.seed_seq.entropy % 7))\n"
+    )
+    case = _case()
+    bad = case.judge(run_trusted(get_exercise("ex07"), reader, case.call))
+    assert bad is not None and bad.summary == "the same generator gave other answers after other calls"
+    assert case.judge(run_trusted(get_exercise("ex07"), _HONEST, case.call)) is None

@@ -612,8 +612,11 @@ def main(lib_dir):
     # Only those the file names (an import names its module; a name built at run time is refused
     # by the scan): each costs its import, and a job that imports none saves about 8 ms.
     # unicodedata always: an ASCII file needs it too for a "\N{...}" escape (red team 12).
-    wanted = [m for m in sorted(ALLOWED_IMPORTS - {"__future__"}) if m in source]
-    for name in [*wanted, "unicodedata"]:
+    import unicodedata
+
+    names = unicodedata.normalize("NFKC", source)  # as the parser reads identifiers (red team 13)
+    wanted = [m for m in sorted(ALLOWED_IMPORTS - {"__future__"}) if m in names]
+    for name in wanted:
         try:
             __import__(name)
         except ImportError:
@@ -1178,9 +1181,15 @@ def _run_replay(load, case, np, random):
     call, _state, rngs = _caller(module, first, np)
     call_other, _, _ = _caller(module, other, np)
     for seed, (st, inc, has, uint, spawned) in resume["rngs"].items() if start else ():
-        g = np.random.Generator(
-            np.random.PCG64(np.random.SeedSequence(int(seed), n_children_spawned=spawned))
+        # The seed sequence is the case's only where the file spawned from it (it then needs it);
+        # else another, from the grader's secret draws: the same draws, but a file that reads its
+        # seed to count its calls from the state (red team 13) counts wrong here.
+        seq = (
+            np.random.SeedSequence(int(seed), n_children_spawned=spawned)
+            if spawned
+            else np.random.SeedSequence(int(rp.get("entropy", seed)))
         )
+        g = np.random.Generator(np.random.PCG64(seq))
         g.bit_generator.state = {
             "bit_generator": "PCG64",
             "state": {"state": int(st, 16), "inc": int(inc, 16)},

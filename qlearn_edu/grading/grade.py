@@ -23,7 +23,7 @@ from . import _worker
 from ._worker import encode
 from .checks import EXERCISES
 from .sandbox import GRADER_ERROR_TYPES, CaseError, Job, Outcome, Sandbox, _case_result, scrub
-from .spec import Case, Check, Exercise, Failure, key_entropy
+from .spec import Case, Check, Exercise, Failure, draw_replay, key_entropy
 from .static import Finding
 
 __all__ = ["CheckResult", "ExerciseResult", "Suite", "grade_file", "grade_folders", "run_trusted"]
@@ -108,6 +108,9 @@ class Suite:
                 if hidden:  # a check scores only if all its cases pass: replaying the hidden ones
                     for case in public:  # suffices (and halves what replays cost a class)
                         case.call.pop("replay", None)
+                for j, case in enumerate(hidden):  # from the secret, not from what the file can read
+                    if "replay" in case.call:
+                        draw_replay(case, _rng(self.secret, f"{ex.key} replay", 1000 * i + j))
                 plans.append(_Planned(check, public, hidden))
             self._plans[ex.key] = plans
         return self._plans[ex.key]

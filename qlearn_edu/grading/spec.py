@@ -37,6 +37,7 @@ __all__ = [
     "array_failure",
     "chi2_sf",
     "data_check",
+    "draw_replay",
     "fmt",
     "fresh_calls",
     "key_entropy",
@@ -489,32 +490,14 @@ def replayed(case: Case) -> Case:
     seeds = [t["rng"] for t in case.call["template"] if "rng" in t]
     if not case.call.get("returns") or len(seeds) != 1:
         raise ValueError("replayed needs a sequence case with returns=True and one Rng(seed) argument")
-    rng = np.random.default_rng([seeds[0], 1])  # the replay's draws follow from the case's own seed
-    low, high = REPLAY_HISTORY
-    history = int(rng.integers(low, high + 1))
-    other = int(rng.integers(2**31))
-    case.call["replay"] = {
-        "history": history,
-        "other": other,
-        "between": REPLAY_BETWEEN,
-        "swap": REPLAY_SWAP,
-        "seed": int(rng.integers(2**31)),
-        "global": int(rng.integers(2**31)),
-    }
-    n = int(case.call["n"])
-    start = int(rng.integers(1, n // 2 + 1)) if n > 1 else 0  # a replay from call 0 misses a counter
-    case.call["replay"]["start"] = start
-    # Calls before which (n: after the last) the worker checks the generator again (_Drawn):
-    # REPLAY_CHECKS of them after the start, where the file cannot know them.
-    later = np.arange(start + 1, n + 1)
-    picks = rng.choice(later, size=min(REPLAY_CHECKS, later.size), replace=False) if start else later[:0]
-    case.call["replay"]["checks"] = sorted(int(j) for j in picks)
+    draw_replay(case, np.random.default_rng([seeds[0], 1]))  # a grade-mode Suite draws again, secretly
     first_judge = case.judge
 
     def judge(got: Any) -> Failure | None:
         bad = first_judge(got)
         if bad is not None or isinstance(got, CaseError) or "replay" not in case.call:
             return bad  # (a grade-mode Suite drops the public cases' replays: see Suite.plan)
+        n, start, history = int(case.call["n"]), case.call["replay"]["start"], case.call["replay"]["history"]
         a = as_float_array(got.get("returns")) if isinstance(got, dict) else None
         a = a[start:] if a is not None and a.ndim else a
         b = as_float_array(got.get("replay")) if isinstance(got, dict) else None
@@ -548,13 +531,44 @@ def replayed(case: Case) -> Case:
         )
 
     case.judge = judge
-    case.show += (
+    return case
+
+
+def draw_replay(case: Case, rng: np.random.Generator) -> None:
+    """(Re)draw the replay's parameters of a :func:`replayed` case from ``rng``: its unrelated
+    history, the other generator's seed, the draws that interleave and swap, the call it starts
+    at and the calls at which the first run's generator is checked (``_worker._Drawn``).
+
+    ``replayed`` draws them from the case's own ``rng`` seed, which the file can read from its
+    generator (``seed_seq.entropy``): red team 13 computed the checks' calls from it and kept its
+    memory in the generator between them. A grade-mode :class:`~.grade.Suite` draws them again
+    from the instructor's secret for every hidden case."""
+    low, high = REPLAY_HISTORY
+    history = int(rng.integers(low, high + 1))
+    n = int(case.call["n"])
+    replay = {
+        "history": history,
+        "other": int(rng.integers(2**31)),
+        "between": REPLAY_BETWEEN,
+        "swap": REPLAY_SWAP,
+        "seed": int(rng.integers(2**31)),
+        "global": int(rng.integers(2**31)),
+        "entropy": int(rng.integers(2**63)),  # the replay generator's seed sequence, if it never spawned
+    }
+    start = int(rng.integers(1, n // 2 + 1)) if n > 1 else 0  # a replay from call 0 misses a counter
+    replay["start"] = start
+    # Calls before which (n: after the last) the worker checks the generator again (_Drawn).
+    later = np.arange(start + 1, n + 1)
+    picks = rng.choice(later, size=min(REPLAY_CHECKS, later.size), replace=False) if start else later[:0]
+    replay["checks"] = sorted(int(j) for j in picks)
+    case.call["replay"] = replay
+    base = case.show.split("; then ")[0] if "; then " in case.show else case.show
+    case.show = base + (
         f"; then calls {start + 1} to {n} again in a fresh instance of your module, from the generator's "
         f"state at call {start + 1}, after {history} unrelated calls"
         if start
         else f"; then the same calls again in a fresh instance of your module after {history} unrelated calls"
     )
-    return case
 
 
 # ---------------------------------------------------------------------------------------------
