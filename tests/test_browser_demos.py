@@ -214,8 +214,18 @@ def _shot(driver, name: str) -> Path:
     return path
 
 
+# JupyterLab's own race, seen in CI under load with a late "Select Kernel" dialog: its debugger
+# asks the kernel for its state while the session changes, and logs the cancelled request. It
+# says nothing about the page (no debugger is used here); any other console error still fails.
+_LAB_RACES = ("Could not restore the debugger state:",)
+
+
 def _console_errors(driver) -> list[str]:
-    return [e["message"] for e in driver.get_log("browser") if e["level"] == "SEVERE"]
+    return [
+        e["message"]
+        for e in driver.get_log("browser")
+        if e["level"] == "SEVERE" and not any(r in e["message"] for r in _LAB_RACES)
+    ]
 
 
 def _kernel_idle(driver) -> bool:
