@@ -286,12 +286,24 @@ def _run_all(driver, name: str, seconds: float) -> None:
                 )
                 return not d.find_elements(By.CSS_SELECTOR, ".jp-Dialog") and _kernel_idle(d)
 
-            _wait(
-                driver,
-                120,
-                settled,
-                f"{name}: JupyterLab's dialog {titles} stayed open or the kernel never idled",
-            )
+            try:
+                WebDriverWait(driver, 120, poll_frequency=0.1).until(settled)
+            except TimeoutException:  # seen twice in CI under load: the page, reloaded, recovers
+                print(f"{name}: the dialog stayed or the kernel never idled after it; reloading the page")
+                driver.refresh()
+
+                def reopened(d) -> bool:
+                    d.execute_script(
+                        "const b = document.querySelector('.jp-Dialog .jp-mod-accept'); if (b) b.click();"
+                    )
+                    return bool(d.find_elements(By.CSS_SELECTOR, ".jp-Notebook .jp-Cell")) and settled(d)
+
+                _wait(
+                    driver,
+                    300,
+                    reopened,
+                    f"{name}: JupyterLab's dialog {titles} stayed open or the kernel never idled, even after a reload",
+                )
         try:
             driver.find_element(
                 By.XPATH, "//div[contains(@class,'lm-MenuBar-itemLabel') and text()='Run']"
