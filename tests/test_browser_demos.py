@@ -304,6 +304,9 @@ def _run_all(driver, name: str, seconds: float) -> None:
                     reopened,
                     f"{name}: JupyterLab's dialog {titles} stayed open or the kernel never idled, even after a reload",
                 )
+                # What the broken session logged (the reloaded page's socket to the kernel it had
+                # replaced: 404) is not the page's: its errors from here on are checked.
+                driver.get_log("browser")
         try:
             driver.find_element(
                 By.XPATH, "//div[contains(@class,'lm-MenuBar-itemLabel') and text()='Run']"
