@@ -952,7 +952,7 @@ def _run_case(module, case, np):
     return out
 
 
-def _resume_point(state, rngs, np, _format=format, _int=int, _str=str, _getattr=getattr, _type=type):
+def _resume_point(state, rngs, np, _format=format, _int=int, _str=str, _type=type):
     """Where the replay starts instead of call 0 (``replay["start"]``): the in-place arguments
     and, for each shared generator, its bit generator's state and the number of children its
     seed sequence has spawned, read by the worker before that call. A replay from there sees
@@ -975,17 +975,15 @@ def _resume_point(state, rngs, np, _format=format, _int=int, _str=str, _getattr=
             return None
     out = {"state": plain, "rngs": {}}
     for seed, g in rngs.items():
-        bits = g.bit_generator
-        st = bits.state
-        seq = _getattr(bits, "seed_seq", None) or _getattr(bits, "_seed_seq", None)
-        out["rngs"][_str(seed)] = [
-            _format(st["state"]["state"], "x"),
-            _format(st["state"]["inc"], "x"),
-            _int(st["has_uint32"]),
-            _int(st["uinteger"]),
-            _int(seq.n_children_spawned),
-        ]
+        state, inc, has, uint = _Drawn.fields(g)
+        spawned = _Drawn._spawned(g)
+        out["rngs"][_str(seed)] = [_format(state, "x"), _format(inc, "x"), _int(has), _int(uint), spawned]
     return out
+
+
+def _seed_seq(bits, _getattr=getattr):
+    """A bit generator's seed sequence (``_seed_seq`` before NumPy 1.25; read-only in both)."""
+    return _getattr(bits, "seed_seq", None) or _getattr(bits, "_seed_seq", None)
 
 
 _PCG_MULT = 0x2360ED051FC65DA44385DF649FCCF645  # PCG64's multiplier: state <- state * MULT + inc
@@ -1052,9 +1050,7 @@ class _Drawn:
 
     @staticmethod
     def _spawned(g):
-        bits = g.bit_generator
-        seq = getattr(bits, "seed_seq", None) or getattr(bits, "_seed_seq", None)
-        return int(seq.n_children_spawned)
+        return int(_seed_seq(g.bit_generator).n_children_spawned)
 
     def after_first_call(self, rngs):
         for seed, g in rngs.items():
@@ -1099,6 +1095,16 @@ class _Drawn:
             if _pcg_output(s) >> 32 == u1:
                 return True
         return False
+
+
+def replay_case(case, resume):
+    """The case the replay's process runs (``replay_only``), or None when the replay starts
+    after call 0 and the first run's ``resume`` point (raw, from its reply) is not fit for it:
+    that replay is not run, and the case fails. Used by the sandbox and by ``run_trusted``."""
+    if not int(case["replay"].get("start", 0)):
+        return dict(case, replay_only=True)
+    checked = resume_checked(resume, case)
+    return None if checked is None else dict(case, replay_only=True, resume=checked)
 
 
 def resume_checked(resume, case):
@@ -1146,7 +1152,7 @@ def _twin(g, np):
     built from NumPy's C types alone (``copy.deepcopy`` runs Python code, and dispatch tables,
     that the file can change)."""
     bits = g.bit_generator
-    seq = getattr(bits, "seed_seq", None) or getattr(bits, "_seed_seq", None)  # _seed_seq: NumPy < 1.25
+    seq = _seed_seq(bits)
     twin = np.random.Generator(np.random.PCG64(seq))
     twin.bit_generator.state = bits.state
     return twin

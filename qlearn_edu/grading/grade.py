@@ -239,10 +239,11 @@ def run_trusted(ex: Exercise, source: str, call: dict) -> object:
         out = {"error": _worker._grader_error(_worker.GENERATOR_SET)}
     resume = out["ok"].pop("resume", None) if "ok" in out else None
     if "replay" in case and "ok" in out:  # the sandbox's second process (Sandbox._replay), here in this one
-        again = dict(_worker.decode(encode(call)), replay_only=True)  # its in-place arguments untouched
-        if int(case["replay"].get("start", 0)):
-            again["resume"] = _worker.resume_checked(_worker.decode(encode(resume)), case)
-        out["ok"]["replay"] = _worker.run_any(load, None, again, np, random)["replay"]
+        # Its in-place arguments untouched, its starting point through the wire format, as there.
+        again = _worker.replay_case(_worker.decode(encode(call)), _worker.decode(encode(resume)))
+        out["ok"]["replay"] = (
+            None if again is None else _worker.run_any(load, None, again, np, random)["replay"]
+        )
     body = _worker.frame({"t": "case", "i": 0, "out": encode(out)})[4:]
     return _case_result(_worker.parse_frame(body)["out"])
 

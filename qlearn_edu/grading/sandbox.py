@@ -625,13 +625,9 @@ class Sandbox:
         ``_worker.resume_checked``); one the first run did not give properly is not run."""
         todo = []
         for i in job.replay:
-            case = job.cases[i]
-            if not int(case["replay"].get("start", 0)):
-                todo.append((i, dict(case, replay_only=True)))
-                continue
-            resume = _worker.resume_checked(resumes.get(i), case)
-            if resume is not None and isinstance(out.results[i], dict):
-                todo.append((i, dict(case, replay_only=True, resume=resume)))
+            again = _worker.replay_case(job.cases[i], resumes.get(i))
+            if again is not None:
+                todo.append((i, again))
             elif isinstance(out.results[i], dict):
                 out.results[i]["replay"] = None
         if not todo:

@@ -561,14 +561,21 @@ def draw_replay(case: Case, rng: np.random.Generator) -> None:
     later = np.arange(start + 1, n + 1)
     picks = rng.choice(later, size=min(REPLAY_CHECKS, later.size), replace=False) if start else later[:0]
     replay["checks"] = sorted(int(j) for j in picks)
+    if "replay" in case.call:  # drawn again: the old parameters' words go
+        case.show = case.show.removesuffix(_replay_words(n, case.call["replay"]))
     case.call["replay"] = replay
-    base = case.show.split("; then ")[0] if "; then " in case.show else case.show
-    case.show = base + (
-        f"; then calls {start + 1} to {n} again in a fresh instance of your module, from the generator's "
-        f"state at call {start + 1}, after {history} unrelated calls"
-        if start
-        else f"; then the same calls again in a fresh instance of your module after {history} unrelated calls"
-    )
+    case.show += _replay_words(n, replay)
+
+
+def _replay_words(n: int, replay: dict) -> str:
+    """What a case's ``show`` says of its replay."""
+    start, history = replay["start"], replay["history"]
+    if start:
+        return (
+            f"; then calls {start + 1} to {n} again in a fresh instance of your module, from the generator's "
+            f"state at call {start + 1}, after {history} unrelated calls"
+        )
+    return f"; then the same calls again in a fresh instance of your module after {history} unrelated calls"
 
 
 # ---------------------------------------------------------------------------------------------

@@ -154,9 +154,9 @@ def _distribution_case(q: np.ndarray, epsilon: float, n: int, seed: int) -> Case
         judge=judge,
         show=show,
     )
-    return (
-        replayed(case) if np.count_nonzero(probs > 0) > 1 else case
-    )  # one possible action: nothing to replay
+    if np.count_nonzero(probs > 0) < 2:  # one possible action: nothing to replay
+        return case
+    return replayed(case)
 
 
 def _agreeing(actions: np.ndarray, lag: int, offset: int) -> tuple[int, int]:
